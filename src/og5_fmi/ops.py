@@ -1,0 +1,78 @@
+"""Number-type namespaces and small vector helpers for the one-model design.
+
+The kinematics and dynamics are written once, over components (x, y, z as separate
+operands) with 3-tuples for vectors, and take their elementary functions from a namespace
+argument: :data:`MATH` for plain floats (the per-step FMU path), :data:`NUMPY` for arrays
+(the vectorized analysis path) and :func:`sympy_ops` for symbols (code generation).
+The model code must therefore stay branch-free on values.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+
+def _sign_float(x: float) -> float:
+    return (x > 0.0) - (x < 0.0)
+
+
+MATH = SimpleNamespace(
+    name="math", sqrt=math.sqrt, sin=math.sin, cos=math.cos, atan2=math.atan2,
+    sign=_sign_float,
+)
+"""Elementary functions on Python floats."""
+
+NUMPY = SimpleNamespace(
+    name="numpy", sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, sign=np.sign,
+)
+"""Elementary functions on numpy arrays (element-wise)."""
+
+
+def sympy_ops() -> SimpleNamespace:
+    """Elementary functions on sympy expressions (imported lazily)."""
+    import sympy
+
+    return SimpleNamespace(
+        name="sympy", sqrt=sympy.sqrt, sin=sympy.sin, cos=sympy.cos, atan2=sympy.atan2,
+        sign=sympy.sign,
+    )
+
+
+Vec = tuple[Any, Any, Any]
+
+
+def dot(a: Vec, b: Vec) -> Any:
+    """Dot product of two 3-tuples."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a: Vec, b: Vec) -> Vec:
+    """Cross product of two 3-tuples."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def add(*vs: Vec) -> Vec:
+    """Sum of 3-tuples."""
+    x, y, z = vs[0]
+    for v in vs[1:]:
+        x, y, z = x + v[0], y + v[1], z + v[2]
+    return (x, y, z)
+
+
+def sub(a: Vec, b: Vec) -> Vec:
+    """Difference a - b of two 3-tuples."""
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def scale(s: Any, a: Vec) -> Vec:
+    """Scalar times 3-tuple."""
+    return (s * a[0], s * a[1], s * a[2])
+
+
+def mat_vec(m: tuple[Vec, Vec, Vec], a: Vec) -> Vec:
+    """Row-major 3x3 (tuple of rows) times a 3-tuple."""
+    return (dot(m[0], a), dot(m[1], a), dot(m[2], a))
