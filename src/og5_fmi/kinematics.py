@@ -1,0 +1,438 @@
+"""Kinematics of the Orthoglide 5-axis: the 3-axis (prismatic legs) and the spherical wrist.
+
+Conventions (``shared/DESIGN.md`` Sec. 1): world frame at the intersection of the prismatic
+axes; ``q = (rho_1, rho_2, rho_3, theta_1, theta_2)``.
+
+3-axis
+    Inverse kinematics ``rho_i = p_i + s_i``, ``s_i = sqrt(L^2 - p_j^2 - p_k^2)`` (paper
+    Sec. IV-A), Jacobian ``rho_dot = J p_dot``, ``J_ij = delta_ij - (1 - delta_ij) p_j / s_i``.
+    Forward kinematics in closed form: subtracting the three leg equations
+    ``|p|^2 - 2 rho_i p_i + rho_i^2 = L^2`` gives ``p_i = (rho_i^2 + u) / (2 rho_i)`` with
+    ``u = |p|^2 - L^2``, and ``|p|^2 = u + L^2`` is a quadratic in u,
+    ``a u^2 + u / 2 + c = 0``, ``a = sum 1/(4 rho_i^2)``, ``c = sum rho_i^2 / 4 - L^2``.
+    The smaller root (``u = -L^2`` at the isotropic point) is the working mode of the
+    machine; the other root is the second assembly mode (``p = 2L/3 (1,1,1)`` for
+    ``rho = (L, L, L)``), far outside the cube.
+
+Wrist
+    ``e3 = (0, cos theta_1, sin theta_1)``, ``e4 = (-cos theta_2, 0, sin theta_2)``,
+    ``v = -(e3 x e4) / |e3 x e4|``; inverse ``theta_1 = atan2(v_y, -v_z)``,
+    ``theta_2 = atan2(-v_x, -v_z)``. Passive angles: ``theta_3`` (terminal about e3 relative
+    to proximal-1; terminal frame ``Rx(theta_1) Ry(theta_3)``), ``theta_4`` (distal about e4
+    relative to proximal-2; distal frame ``Ry(theta_2) Rx(-theta_4)``) and ``theta_5``
+    (distal relative to terminal about -v).
+
+The ``*_c`` functions are the one model (``shared/DESIGN.md`` Sec. 6): written over
+components with the elementary functions taken from ``ops`` (:mod:`og5_fmi.ops`), they run
+on floats, numpy arrays and sympy symbols. The public functions wrap them for (N, 3)
+arrays and check validity, raising :class:`~og5_fmi.errors.Og5Error` subclasses that name
+the failing quantity and sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+
+from og5_fmi.errors import (
+    StrokeLimitError,
+    ToolAxisError,
+    UnreachablePoseError,
+    WristRangeError,
+    WristSingularityError,
+    check_finite,
+    raise_first,
+)
+from og5_fmi.ops import NUMPY, cross, dot
+from og5_fmi.params import Geometry
+
+#: Relative tolerance on |v| = 1 (DESIGN.md Sec. 3).
+UNIT_TOL = 1e-6
+#: Singularity guard: minimum of |v x e1|^2, |v x e2|^2 and |e3 x e4|^2.
+SINGULAR_TOL = 1e-6
+
+
+# ============================================================== component-level model
+
+def leg_ik_c(pi, pj, pk, dpi, dpj, dpk, ddpi, ddpj, ddpk, L, ops: SimpleNamespace):
+    """Inverse kinematics of one leg (axis i; j, k the other two axes), with derivatives.
+
+    Returns ``(rho, drho, ddrho, s, ds)`` where ``s = sqrt(L^2 - p_j^2 - p_k^2)`` is the
+    leg's extent along -e_i and ``ds`` its rate.
+    """
+    s = ops.sqrt(L * L - pj * pj - pk * pk)
+    inv_s = 1.0 / s
+    ds = -(pj * dpj + pk * dpk) * inv_s
+    dds = -(dpj * dpj + dpk * dpk + pj * ddpj + pk * ddpk + ds * ds) * inv_s
+    return pi + s, dpi + ds, ddpi + dds, s, ds
+
+
+def three_axis_ik_c(p, dp, ddp, L, ops):
+    """3-axis inverse kinematics over components: tuples (rho, drho, ddrho, s, ds)."""
+    x, y, z = p
+    dx, dy, dz = dp
+    ax, ay, az = ddp
+    return (
+        leg_ik_c(x, y, z, dx, dy, dz, ax, ay, az, L, ops),
+        leg_ik_c(y, z, x, dy, dz, dx, ay, az, ax, L, ops),
+        leg_ik_c(z, x, y, dz, dx, dy, az, ax, ay, L, ops),
+    )
+
+
+def _atan2_derivs(a, b, da, db, dda, ddb, ops):
+    """theta = atan2(a, b) and its first two time derivatives."""
+    D = a * a + b * b
+    inv_D = 1.0 / D
+    N = b * da - a * db
+    dN = b * dda - a * ddb
+    dD = 2.0 * (a * da + b * db)
+    th = ops.atan2(a, b)
+    dth = N * inv_D
+    ddth = (dN - dth * dD) * inv_D
+    return th, dth, ddth, D
+
+
+def wrist_ik_c(v, dv, ddv, ops):
+    """Wrist inverse kinematics over components.
+
+    Returns ``(theta_1, dtheta_1, ddtheta_1, D1), (theta_2, dtheta_2, ddtheta_2, D2)`` with
+    ``D1 = v_y^2 + v_z^2`` and ``D2 = v_x^2 + v_z^2`` (zero at the v || e1, v || e2
+    singularities).
+    """
+    vx, vy, vz = v
+    dvx, dvy, dvz = dv
+    avx, avy, avz = ddv
+    t1 = _atan2_derivs(vy, -vz, dvy, -dvz, avy, -avz, ops)
+    t2 = _atan2_derivs(-vx, -vz, -dvx, -dvz, -avx, -avz, ops)
+    return t1, t2
+
+
+def wrist_axes_c(theta1, theta2, ops):
+    """Wrist joint axes e3, e4 and tool axis v (3-tuples) and n = |e3 x e4|."""
+    c1, s1 = ops.cos(theta1), ops.sin(theta1)
+    c2, s2 = ops.cos(theta2), ops.sin(theta2)
+    e3 = (0.0 * c1, c1, s1)
+    e4 = (-c2, 0.0 * c2, s2)
+    w = cross(e3, e4)
+    n = ops.sqrt(dot(w, w))
+    v = (-w[0] / n, -w[1] / n, -w[2] / n)
+    return e3, e4, v, n
+
+
+def wrist_fk_c(theta, dtheta, ddtheta, ops):
+    """Wrist forward kinematics with derivatives: v, v_dot, v_ddot (3-tuples).
+
+    ``w = -(e3 x e4) = (-c1 s2, s1 c2, -c1 c2)``, ``v = w / |w|``; with ``n = |w|``:
+    ``v_dot = (w_dot - n_dot v) / n``, ``v_ddot = (w_ddot - n_ddot v - 2 n_dot v_dot) / n``.
+    """
+    t1, t2 = theta
+    d1, d2 = dtheta
+    a1, a2 = ddtheta
+    c1, s1, c2, s2 = ops.cos(t1), ops.sin(t1), ops.cos(t2), ops.sin(t2)
+    # First and second derivatives of the four trig factors.
+    dc1, ds1, dc2, ds2 = -s1 * d1, c1 * d1, -s2 * d2, c2 * d2
+    ddc1 = -c1 * d1 * d1 - s1 * a1
+    dds1 = -s1 * d1 * d1 + c1 * a1
+    ddc2 = -c2 * d2 * d2 - s2 * a2
+    dds2 = -s2 * d2 * d2 + c2 * a2
+    w = (-c1 * s2, s1 * c2, -c1 * c2)
+    dw = (-(dc1 * s2 + c1 * ds2), ds1 * c2 + s1 * dc2, -(dc1 * c2 + c1 * dc2))
+    ddw = (
+        -(ddc1 * s2 + 2 * dc1 * ds2 + c1 * dds2),
+        dds1 * c2 + 2 * ds1 * dc2 + s1 * ddc2,
+        -(ddc1 * c2 + 2 * dc1 * dc2 + c1 * ddc2),
+    )
+    n = ops.sqrt(dot(w, w))
+    v = (w[0] / n, w[1] / n, w[2] / n)
+    dn = dot(v, dw)
+    dv = tuple((dw[i] - dn * v[i]) / n for i in range(3))
+    ddn = (dot(dw, dw) + dot(w, ddw) - dn * dn) / n
+    ddv = tuple((ddw[i] - ddn * v[i] - 2 * dn * dv[i]) / n for i in range(3))
+    return v, dv, ddv
+
+
+def wrist_passive_c(theta1, theta2, ops):
+    """Passive wrist angles theta_3 (e3 joint), theta_4 (e4 joint), theta_5 (v joint)."""
+    c1, s1, c2, s2 = ops.cos(theta1), ops.sin(theta1), ops.cos(theta2), ops.sin(theta2)
+    theta3 = ops.atan2(c1 * s2, c2)
+    theta4 = ops.atan2(-s1 * c2, c1)
+    e3, e4, v, n = wrist_axes_c(theta1, theta2, ops)
+    x_t = cross(v, e3)  # terminal frame x axis
+    y_t = e3
+    x_d = (-e4[0], -e4[1], -e4[2])  # distal frame x axis
+    theta5 = ops.atan2(dot(y_t, x_d), dot(x_t, x_d))
+    return theta3, theta4, theta5
+
+
+# ============================================================== vectorized public API
+
+@dataclass(frozen=True)
+class JointSamples:
+    """Joint-space samples ``q = (rho_1, rho_2, rho_3, theta_1, theta_2)``.
+
+    Attributes
+    ----------
+    t : ndarray (N,) or None
+        Time [s].
+    q, dq, ddq : ndarray, shape (N, 5)
+        Joint positions [m, m, m, rad, rad], rates, accelerations.
+    """
+
+    t: np.ndarray | None
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+    @property
+    def rho(self) -> np.ndarray:
+        """Prismatic joints, shape (N, 3) [m]."""
+        return self.q[:, :3]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Wrist actuators, shape (N, 2) [rad]."""
+        return self.q[:, 3:]
+
+
+def _cols(a: np.ndarray):
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"expected an (N, 3) array, got shape {a.shape}")
+    return a[:, 0], a[:, 1], a[:, 2]
+
+
+def check_reach(p: np.ndarray, geometry: Geometry, t: np.ndarray | None = None) -> None:
+    """Raise :class:`UnreachablePoseError` if ``L^2 - p_j^2 - p_k^2 <= 0`` for some leg."""
+    p = np.atleast_2d(np.asarray(p, dtype=float))
+    check_finite("p", p, t)
+    L2 = geometry.L**2
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        disc = L2 - p[:, j] ** 2 - p[:, k] ** 2
+        raise_first(
+            disc <= 0, UnreachablePoseError,
+            f"pose unreachable for leg {i + 1}: L^2 - p_{'xyz'[j]}^2 - p_{'xyz'[k]}^2 <= 0",
+            disc, t, "m^2",
+        )
+
+
+def check_stroke(rho: np.ndarray, geometry: Geometry, t: np.ndarray | None = None) -> None:
+    """Raise :class:`StrokeLimitError` if a prismatic joint leaves [rho_min, rho_max]."""
+    rho = np.atleast_2d(rho)
+    for i in range(3):
+        r = rho[:, i]
+        raise_first(r < geometry.rho_min, StrokeLimitError,
+                    f"rho_{i + 1} below its stroke minimum {geometry.rho_min} m", r, t, "m")
+        raise_first(r > geometry.rho_max, StrokeLimitError,
+                    f"rho_{i + 1} above its stroke maximum {geometry.rho_max} m", r, t, "m")
+
+
+def check_tool_axis(v: np.ndarray, t: np.ndarray | None = None) -> None:
+    """Raise :class:`ToolAxisError` unless |v| = 1 within :data:`UNIT_TOL`."""
+    v = np.atleast_2d(np.asarray(v, dtype=float))
+    check_finite("v", v, t)
+    norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+    raise_first(np.abs(norm - 1.0) > UNIT_TOL, ToolAxisError,
+                f"|v| differs from 1 by more than {UNIT_TOL:g}", norm, t)
+
+
+def check_wrist(v: np.ndarray, geometry: Geometry, t: np.ndarray | None = None) -> None:
+    """Raise for wrist singularities (v || e1, v || e2) or actuators out of range."""
+    v = np.atleast_2d(np.asarray(v, dtype=float))
+    vx, vy, vz = v[:, 0], v[:, 1], v[:, 2]
+    d1, d2 = vy**2 + vz**2, vx**2 + vz**2
+    raise_first(d1 < SINGULAR_TOL, WristSingularityError,
+                "wrist singular: tool axis v parallel to e1 (v_y^2 + v_z^2 ~ 0)", d1, t)
+    raise_first(d2 < SINGULAR_TOL, WristSingularityError,
+                "wrist singular: tool axis v parallel to e2 (v_x^2 + v_z^2 ~ 0)", d2, t)
+    th1, th2 = np.arctan2(vy, -vz), np.arctan2(-vx, -vz)
+    lim = geometry.wrist_range
+    for name, th in (("theta_1", th1), ("theta_2", th2)):
+        raise_first(np.abs(th) > lim, WristRangeError,
+                    f"{name} outside the wrist range +-{np.degrees(lim):.6g} deg",
+                    np.degrees(th), t, "deg")
+    # e3 || e4 needs |theta_1| = |theta_2| = 90 deg: excluded by the range check above.
+
+
+def inverse_kinematics_3axis(p, dp, ddp, geometry: Geometry, t=None, check: bool = True):
+    """3-axis inverse kinematics with rates and accelerations.
+
+    Parameters
+    ----------
+    p, dp, ddp : array_like, shape (N, 3)
+        Point P [m], velocity [m/s], acceleration [m/s2].
+    geometry : Geometry
+    t : ndarray (N,), optional
+        Times, quoted in error messages.
+    check : bool
+        Validate reach and stroke (default True).
+
+    Returns
+    -------
+    rho, drho, ddrho : ndarray, shape (N, 3)
+    """
+    p = np.atleast_2d(np.asarray(p, dtype=float))
+    dp, ddp = np.atleast_2d(dp), np.atleast_2d(ddp)
+    if check:
+        check_reach(p, geometry, t)
+        check_finite("dp", dp, t)
+        check_finite("ddp", ddp, t)
+    legs = three_axis_ik_c(_cols(p), _cols(dp), _cols(ddp), geometry.L, NUMPY)
+    rho = np.stack([leg[0] for leg in legs], axis=1)
+    drho = np.stack([leg[1] for leg in legs], axis=1)
+    ddrho = np.stack([leg[2] for leg in legs], axis=1)
+    if check:
+        check_stroke(rho, geometry, t)
+    return rho, drho, ddrho
+
+
+def jacobian(p, geometry: Geometry) -> np.ndarray:
+    """Jacobian ``J`` of the 3-axis, ``rho_dot = J p_dot``, shape (N, 3, 3) [1].
+
+    Row i: ``e_i - (p_j e_j + p_k e_k) / s_i``; ``J = I`` at the isotropic point p = 0.
+    """
+    p = np.atleast_2d(np.asarray(p, dtype=float))
+    check_reach(p, geometry)
+    L2 = geometry.L**2
+    n = p.shape[0]
+    J = np.zeros((n, 3, 3))
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = np.sqrt(L2 - p[:, j] ** 2 - p[:, k] ** 2)
+        J[:, i, i] = 1.0
+        J[:, i, j] = -p[:, j] / s
+        J[:, i, k] = -p[:, k] / s
+    return J
+
+
+def forward_kinematics_3axis(rho, geometry: Geometry, t=None) -> np.ndarray:
+    """Closed-form 3-axis forward kinematics (working assembly mode), shape (N, 3) [m].
+
+    Raises
+    ------
+    UnreachablePoseError
+        If the legs cannot close (negative discriminant) or the result is not in the
+        working mode (some ``s_i = rho_i - p_i <= 0``).
+    """
+    rho = np.atleast_2d(np.asarray(rho, dtype=float))
+    check_finite("rho", rho, t)
+    raise_first(np.any(rho <= 0, axis=1), StrokeLimitError,
+                "forward kinematics needs rho_i > 0", rho.min(axis=1), t, "m")
+    L2 = geometry.L**2
+    r2 = rho**2
+    a = np.sum(0.25 / r2, axis=1)
+    c = 0.25 * np.sum(r2, axis=1) - L2
+    disc = 0.25 - 4.0 * a * c
+    raise_first(disc < 0, UnreachablePoseError,
+                "forward kinematics: legs cannot close (discriminant < 0)", disc, t)
+    u = (-0.5 - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)  # working mode root
+    p = (r2 + u[:, None]) / (2.0 * rho)
+    s = rho - p
+    raise_first(np.any(s <= 0, axis=1), UnreachablePoseError,
+                "forward kinematics: pose is not in the working mode (rho_i - p_i <= 0)",
+                s.min(axis=1), t, "m")
+    return p
+
+
+def velocity_transmission_factors(p, geometry: Geometry) -> np.ndarray:
+    """Velocity transmission factors at P: singular values of ``J^-1`` (``p_dot`` per unit
+    joint rate), sorted descending, shape (N, 3). The Orthoglide's design keeps them in
+    [1/2, 2] over the prescribed cube (Chablat & Wenger)."""
+    J = jacobian(p, geometry)
+    sv = np.linalg.svd(J, compute_uv=False)  # of J
+    return np.sort(1.0 / sv, axis=1)[:, ::-1]
+
+
+def inverse_kinematics_wrist(v, dv, ddv, geometry: Geometry, t=None, check: bool = True):
+    """Wrist inverse kinematics with rates and accelerations.
+
+    Parameters
+    ----------
+    v, dv, ddv : array_like, shape (N, 3)
+        Unit tool axis and its time derivatives [1, 1/s, 1/s2].
+
+    Returns
+    -------
+    theta, dtheta, ddtheta : ndarray, shape (N, 2) [rad, rad/s, rad/s2]
+    """
+    v = np.atleast_2d(np.asarray(v, dtype=float))
+    dv, ddv = np.atleast_2d(dv), np.atleast_2d(ddv)
+    if check:
+        check_tool_axis(v, t)
+        check_finite("dv", dv, t)
+        check_finite("ddv", ddv, t)
+        check_wrist(v, geometry, t)
+    (a1, d1, dd1, _), (a2, d2, dd2, _) = wrist_ik_c(_cols(v), _cols(dv), _cols(ddv), NUMPY)
+    return (np.stack([a1, a2], axis=1), np.stack([d1, d2], axis=1),
+            np.stack([dd1, dd2], axis=1))
+
+
+def forward_kinematics_wrist(theta, dtheta=None, ddtheta=None):
+    """Wrist forward kinematics: v (and its derivatives when rates are given), (N, 3)."""
+    theta = np.atleast_2d(np.asarray(theta, dtype=float))
+    check_finite("theta", theta)
+    z = np.zeros_like(theta)
+    dtheta = z if dtheta is None else np.atleast_2d(dtheta)
+    ddtheta = z if ddtheta is None else np.atleast_2d(ddtheta)
+    v, dv, ddv = wrist_fk_c(
+        (theta[:, 0], theta[:, 1]), (dtheta[:, 0], dtheta[:, 1]),
+        (ddtheta[:, 0], ddtheta[:, 1]), NUMPY,
+    )
+    return np.stack(v, axis=1), np.stack(dv, axis=1), np.stack(ddv, axis=1)
+
+
+def wrist_passive_angles(theta) -> np.ndarray:
+    """Passive wrist angles (theta_3, theta_4, theta_5), shape (N, 3) [rad]."""
+    theta = np.atleast_2d(np.asarray(theta, dtype=float))
+    return np.stack(wrist_passive_c(theta[:, 0], theta[:, 1], NUMPY), axis=1)
+
+
+def wrist_frames(theta) -> dict[str, np.ndarray]:
+    """Body frames of the wrist (columns = body axes in the base frame), each (N, 3, 3).
+
+    proximal_1 ``Rx(theta_1)``, proximal_2 ``Ry(theta_2)``, terminal ``[v x e3, e3, -v]``,
+    distal ``[-e4, v x e4, -v]`` — all the identity at home.
+    """
+    theta = np.atleast_2d(np.asarray(theta, dtype=float))
+    e3, e4, v, _ = wrist_axes_c(theta[:, 0], theta[:, 1], NUMPY)
+    e3, e4, v = (np.stack(np.broadcast_arrays(*a), axis=1) for a in (e3, e4, v))
+    c1, s1 = np.cos(theta[:, 0]), np.sin(theta[:, 0])
+    c2, s2 = np.cos(theta[:, 1]), np.sin(theta[:, 1])
+    one, zero = np.ones_like(c1), np.zeros_like(c1)
+    rx = np.stack([np.stack([one, zero, zero], 1), np.stack([zero, c1, -s1], 1),
+                   np.stack([zero, s1, c1], 1)], axis=1)
+    ry = np.stack([np.stack([c2, zero, s2], 1), np.stack([zero, one, zero], 1),
+                   np.stack([-s2, zero, c2], 1)], axis=1)
+    term = np.stack([np.cross(v, e3), e3, -v], axis=2)
+    dist = np.stack([-e4, np.cross(v, e4), -v], axis=2)
+    return {"proximal_1": rx, "proximal_2": ry, "distal": dist, "terminal": term}
+
+
+def joint_motion(samples, geometry: Geometry, check: bool = True) -> JointSamples:
+    """Joint motion q, q_dot, q_ddot for task-space samples (3-axis and wrist IK).
+
+    Parameters
+    ----------
+    samples : TaskSamples
+    geometry : Geometry
+    check : bool
+        Validate reach, stroke, |v|, wrist singularity and range (default True).
+    """
+    t = samples.t
+    rho, drho, ddrho = inverse_kinematics_3axis(samples.p, samples.dp, samples.ddp,
+                                                geometry, t, check)
+    th, dth, ddth = inverse_kinematics_wrist(samples.v, samples.dv, samples.ddv,
+                                             geometry, t, check)
+    return JointSamples(t, np.hstack([rho, th]), np.hstack([drho, dth]),
+                        np.hstack([ddrho, ddth]))
+
+
+def table1(samples, geometry: Geometry) -> dict[str, float]:
+    """Maxima of |rho_dot| and |rho_ddot| per axis over samples: keys Vx Vy Vz Ax Ay Az."""
+    _, drho, ddrho = inverse_kinematics_3axis(samples.p, samples.dp, samples.ddp,
+                                              geometry, samples.t)
+    vmax, amax = np.abs(drho).max(axis=0), np.abs(ddrho).max(axis=0)
+    return {"Vx": float(vmax[0]), "Vy": float(vmax[1]), "Vz": float(vmax[2]),
+            "Ax": float(amax[0]), "Ay": float(amax[1]), "Az": float(amax[2])}

@@ -1,0 +1,382 @@
+"""Test trajectories of the Orthoglide 5-axis and motion laws on the path parameter.
+
+Traj I (semicircle in a vertical plane at angle phi to X) and Traj II (full circle in the
+horizontal plane), as defined in ``shared/DESIGN.md`` (paper Sec. III with the corrected
+``p_z = dz + R sin psi``). Positions ``p`` and tool axis ``v`` come with exact analytic
+first and second time derivatives, vectorized over samples.
+
+A trajectory is a path ``(p, v)(psi)`` plus a motion law ``s(t)`` on its arc length
+(``psi = s / R``: both paths are circles of radius R). Two laws:
+
+* ``constant``: the paper's constant path speed V from the first to the last sample
+  (velocity jumps at both ends);
+* ``smooth``: jerk-limited ramp-up from rest to V, cruise, symmetric ramp-down to rest,
+  with optional dwells before and after — for anything dynamic (drives, sizing).
+
+Outside its time span a trajectory rests at its end points.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import numpy as np
+
+from og5_fmi.errors import TrajectoryError, check_finite
+
+PAPER_CASES = ("traj1-phi90", "traj1-phi45", "traj2-gamma45")
+"""Names of the paper's three test cases (Table I rows)."""
+
+
+@dataclass(frozen=True)
+class TaskSamples:
+    """Task-space samples of a trajectory: point P, tool axis v and their derivatives.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Time [s].
+    p, dp, ddp : ndarray, shape (N, 3)
+        Point P (the wrist centre) [m], velocity [m/s], acceleration [m/s2].
+    v, dv, ddv : ndarray, shape (N, 3)
+        Unit tool axis [1] and its derivatives [1/s], [1/s2].
+    """
+
+    t: np.ndarray
+    p: np.ndarray
+    dp: np.ndarray
+    ddp: np.ndarray
+    v: np.ndarray
+    dv: np.ndarray
+    ddv: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def validate(self) -> TaskSamples:
+        """Check shapes and finiteness; return self."""
+        n = self.t.shape[0]
+        check_finite("t", self.t)
+        for name in ("p", "dp", "ddp", "v", "dv", "ddv"):
+            arr = getattr(self, name)
+            if arr.shape != (n, 3):
+                raise TrajectoryError(f"{name} has shape {arr.shape}, expected ({n}, 3)")
+            check_finite(name, arr, self.t)
+        return self
+
+
+@dataclass(frozen=True)
+class MotionLaw:
+    """Motion law on the path arc length s.
+
+    Attributes
+    ----------
+    kind : {"constant", "smooth"}
+        ``constant``: the paper's law, s = V t. ``smooth``: jerk-limited S-curve from rest
+        to V and back to rest.
+    accel : float
+        Path acceleration limit for ``smooth`` [m/s2].
+    jerk : float
+        Path jerk limit for ``smooth`` [m/s3].
+    dwell_start, dwell_end : float
+        Rest before the motion starts and after it ends [s].
+    """
+
+    kind: Literal["constant", "smooth"] = "constant"
+    accel: float = 10.0
+    jerk: float = 200.0
+    dwell_start: float = 0.0
+    dwell_end: float = 0.0
+
+    def __post_init__(self):
+        if self.kind not in ("constant", "smooth"):
+            raise TrajectoryError(f"motion law kind must be 'constant' or 'smooth', got {self.kind!r}")
+        for name in ("accel", "jerk"):
+            val = getattr(self, name)
+            if not (math.isfinite(val) and val > 0):
+                raise TrajectoryError(f"motion law {name} must be finite and > 0, got {val}")
+        for name in ("dwell_start", "dwell_end"):
+            val = getattr(self, name)
+            if not (math.isfinite(val) and val >= 0):
+                raise TrajectoryError(f"motion law {name} must be finite and >= 0 s, got {val}")
+
+
+SMOOTH = MotionLaw("smooth")
+"""Default smooth law: 10 m/s2 and 200 m/s3 on the path."""
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A motion law fitted to a path length: s(t) with its derivatives (vectorized)."""
+
+    length: float
+    speed: float
+    law: MotionLaw
+    t_ramp: float = 0.0  # duration of one ramp (0 for the constant law)
+    t_jerk: float = 0.0  # duration of a jerk phase inside a ramp
+    a_peak: float = 0.0  # acceleration reached in a ramp
+    t_cruise: float = 0.0
+
+    @classmethod
+    def fit(cls, length: float, speed: float, law: MotionLaw) -> Profile:
+        """Fit ``law`` to a path of ``length`` [m] travelled at path speed ``speed`` [m/s].
+
+        Raises
+        ------
+        TrajectoryError
+            If the path is too short to reach ``speed`` within the limits of ``law``.
+        """
+        if not (math.isfinite(speed) and speed > 0):
+            raise TrajectoryError(f"path speed V must be finite and > 0 m/s, got {speed}")
+        if not (math.isfinite(length) and length > 0):
+            raise TrajectoryError(f"path length must be finite and > 0 m, got {length}")
+        if law.kind == "constant":
+            return cls(length, speed, law, t_cruise=length / speed)
+        a, j = law.accel, law.jerk
+        if speed * j >= a * a:  # the acceleration limit is reached
+            t_jerk = a / j
+            t_ramp = speed / a + a / j
+            a_peak = a
+        else:  # triangular acceleration
+            t_jerk = math.sqrt(speed / j)
+            t_ramp = 2.0 * t_jerk
+            a_peak = j * t_jerk
+        t_cruise = length / speed - t_ramp
+        if t_cruise < 0:
+            raise TrajectoryError(
+                f"path of {length:.6g} m is too short to reach V = {speed:.6g} m/s with "
+                f"accel {a:.6g} m/s2 and jerk {j:.6g} m/s3: the two ramps alone need "
+                f"{speed * t_ramp:.6g} m (lower V or raise the limits)"
+            )
+        return cls(length, speed, law, t_ramp, t_jerk, a_peak, t_cruise)
+
+    @property
+    def t_motion(self) -> float:
+        """Duration of the motion, ramps and cruise [s]."""
+        return 2.0 * self.t_ramp + self.t_cruise
+
+    @property
+    def duration(self) -> float:
+        """Total duration including dwells [s]."""
+        return self.law.dwell_start + self.t_motion + self.law.dwell_end
+
+    def breakpoints(self) -> np.ndarray:
+        """Times where the law's jerk (or, for ``constant``, its speed) jumps [s]."""
+        t0 = self.law.dwell_start
+        if self.law.kind == "constant":
+            pts = [0.0, t0, t0 + self.t_cruise, self.duration]
+        else:
+            tr, tj, tm = self.t_ramp, self.t_jerk, self.t_motion
+            rel = [0, tj, tr - tj, tr, tr + self.t_cruise, tm - tr + tj, tm - tj, tm]
+            pts = [0.0] + [t0 + x for x in rel] + [self.duration]
+        return np.unique(np.array(pts))
+
+    def _ramp(self, tau: np.ndarray):
+        """Ramp-up from rest to V over [0, t_ramp] (tau clipped inside)."""
+        tj, tr, a, j, V = self.t_jerk, self.t_ramp, self.a_peak, self.law.jerk, self.speed
+        # Symmetric acceleration: evaluate the first half, mirror the second half:
+        # ds(t) = V - ds(tr - t), s(t) = V t - V tr / 2 + s(tr - t).
+        second = tau > 0.5 * tr
+        u = np.where(second, tr - tau, tau)
+        in_jerk = u < tj
+        s_j, v_j, a_j = j * u**3 / 6.0, 0.5 * j * u**2, j * u
+        w = u - tj
+        s_c = j * tj**3 / 6.0 + 0.5 * j * tj**2 * w + 0.5 * a * w**2
+        v_c = 0.5 * j * tj**2 + a * w
+        s1 = np.where(in_jerk, s_j, s_c)
+        v1 = np.where(in_jerk, v_j, v_c)
+        a1 = np.where(in_jerk, a_j, a)
+        s = np.where(second, V * tau - 0.5 * V * tr + s1, s1)
+        v = np.where(second, V - v1, v1)
+        acc = a1  # symmetric: a(t) = a(tr - t)
+        return s, v, acc
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arc length s [m], path speed [m/s] and path acceleration [m/s2] at times t [s]."""
+        t = np.asarray(t, dtype=float)
+        tau = t - self.law.dwell_start
+        if self.law.kind == "constant":
+            moving = (tau >= 0) & (tau <= self.t_cruise)
+            s = np.clip(tau, 0.0, self.t_cruise) * self.speed
+            return s, np.where(moving, self.speed, 0.0), np.zeros_like(t)
+        tr, tm, V = self.t_ramp, self.t_motion, self.speed
+        tau_c = np.clip(tau, 0.0, tm)
+        up = tau_c <= tr
+        down = tau_c >= tm - tr
+        s_u, v_u, a_u = self._ramp(np.clip(tau_c, 0.0, tr))
+        s_d, v_d, a_d = self._ramp(np.clip(tm - tau_c, 0.0, tr))
+        s_m = 0.5 * V * tr + V * (tau_c - tr)
+        s = np.where(up, s_u, np.where(down, self.length - s_d, s_m))
+        ds = np.where(up, v_u, np.where(down, v_d, V))
+        dds = np.where(up, a_u, np.where(down, -a_d, 0.0))
+        rest = (tau < 0) | (tau > tm)
+        return s, np.where(rest, 0.0, ds), np.where(rest, 0.0, dds)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A test trajectory of the paper: path, speed and motion law.
+
+    Attributes
+    ----------
+    kind : {"traj1", "traj2"}
+        Traj I: semicircle in a vertical plane at angle ``phi`` to X, psi in [0, pi], tool
+        axis tilting from ``delta_start`` to ``delta_end`` linearly with psi.
+        Traj II: circle in the horizontal plane, psi in [0, 2 pi], tool axis at constant
+        angle ``gamma`` to -Z.
+    radius : float
+        Path radius R [m].
+    speed : float
+        Path speed V [m/s].
+    phi : float
+        Traj I plane angle to X [rad].
+    gamma : float
+        Traj II tool-axis angle to the vertical [rad].
+    delta_start, delta_end : float
+        Traj I tool-axis angle range [rad].
+    centre : tuple of 3 float
+        Path centre (the cube centre dr by default) [m].
+    law : MotionLaw
+        Motion law on the path parameter.
+    """
+
+    kind: Literal["traj1", "traj2"] = "traj1"
+    radius: float = 0.2
+    speed: float = 1.0
+    phi: float = math.pi / 2
+    gamma: float = math.pi / 4
+    delta_start: float = math.pi / 6
+    delta_end: float = 5 * math.pi / 6
+    centre: tuple[float, float, float] = (-0.0670, -0.0670, -0.0670)
+    law: MotionLaw = field(default_factory=MotionLaw)
+
+    def __post_init__(self):
+        if self.kind not in ("traj1", "traj2"):
+            raise TrajectoryError(f"trajectory kind must be 'traj1' or 'traj2', got {self.kind!r}")
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise TrajectoryError(f"radius R must be finite and > 0 m, got {self.radius}")
+        for name in ("phi", "gamma", "delta_start", "delta_end"):
+            if not math.isfinite(getattr(self, name)):
+                raise TrajectoryError(f"{name} must be finite, got {getattr(self, name)}")
+        if len(self.centre) != 3 or not all(math.isfinite(c) for c in self.centre):
+            raise TrajectoryError(f"centre must be 3 finite numbers, got {self.centre}")
+        self.profile  # fits the law: raises early if infeasible
+
+    @property
+    def psi_end(self) -> float:
+        """End value of the path parameter psi [rad]."""
+        return math.pi if self.kind == "traj1" else 2 * math.pi
+
+    @property
+    def length(self) -> float:
+        """Path length [m]."""
+        return self.radius * self.psi_end
+
+    @property
+    def profile(self) -> Profile:
+        """The motion law fitted to this path."""
+        return Profile.fit(self.length, self.speed, self.law)
+
+    @property
+    def duration(self) -> float:
+        """Total duration [s] (motion and dwells)."""
+        return self.profile.duration
+
+    def with_law(self, law: MotionLaw) -> Trajectory:
+        """Same path with another motion law."""
+        return replace(self, law=law)
+
+    def times(self, n: int | None = None, dt: float | None = None) -> np.ndarray:
+        """Uniform sample times over [0, duration], ``n`` samples or step ``dt`` [s]."""
+        T = self.duration
+        if dt is not None:
+            if not dt > 0:
+                raise TrajectoryError(f"dt must be > 0 s, got {dt}")
+            k = int(math.floor(T / dt + 1e-9))
+            return np.arange(k + 1) * dt
+        n = 2001 if n is None else int(n)
+        if n < 2:
+            raise TrajectoryError(f"need at least 2 samples, got {n}")
+        return np.linspace(0.0, T, n)
+
+    def path(self, psi: np.ndarray):
+        """Path and its derivatives w.r.t. psi: (p, p', p'', v, v', v''), each (N, 3)."""
+        psi = np.asarray(psi, dtype=float)
+        R = self.radius
+        c, s = np.cos(psi), np.sin(psi)
+        z = np.zeros_like(psi)
+        if self.kind == "traj1":
+            cp, sp = math.cos(self.phi), math.sin(self.phi)
+            k = (self.delta_end - self.delta_start) / self.psi_end
+            delta = self.delta_start + k * psi
+            cd, sd = np.cos(delta), np.sin(delta)
+            p = np.stack([R * c * cp, R * c * sp, R * s], axis=1)
+            p1 = np.stack([-R * s * cp, -R * s * sp, R * c], axis=1)
+            p2 = np.stack([-R * c * cp, -R * c * sp, -R * s], axis=1)
+            v = np.stack([-cd * cp, -cd * sp, -sd], axis=1)
+            v1 = np.stack([k * sd * cp, k * sd * sp, -k * cd], axis=1)
+            v2 = -(k * k) * v
+        else:
+            sg, cg = math.sin(self.gamma), math.cos(self.gamma)
+            p = np.stack([R * c, R * s, z], axis=1)
+            p1 = np.stack([-R * s, R * c, z], axis=1)
+            p2 = np.stack([-R * c, -R * s, z], axis=1)
+            v = np.stack([sg * s, sg * c, z - cg], axis=1)
+            v1 = np.stack([sg * c, -sg * s, z], axis=1)
+            v2 = np.stack([-sg * s, -sg * c, z], axis=1)
+        p = p + np.asarray(self.centre, dtype=float)
+        return p, p1, p2, v, v1, v2
+
+    def sample(self, t: np.ndarray | None = None, n: int | None = None,
+               dt: float | None = None) -> TaskSamples:
+        """Task-space samples at times ``t`` (or ``n`` uniform samples, or step ``dt``).
+
+        Returns
+        -------
+        TaskSamples
+            With exact analytic derivatives: ``dp = p' psi_dot``,
+            ``ddp = p'' psi_dot^2 + p' psi_ddot`` (likewise for v).
+        """
+        t = self.times(n, dt) if t is None else np.asarray(t, dtype=float).reshape(-1)
+        check_finite("t", t)
+        s, ds, dds = self.profile.evaluate(t)
+        R = self.radius
+        psi, dpsi, ddpsi = s / R, ds / R, dds / R
+        p, p1, p2, v, v1, v2 = self.path(psi)
+        w1, w2 = dpsi[:, None], ddpsi[:, None]
+        return TaskSamples(
+            t=t, p=p, dp=p1 * w1, ddp=p2 * w1**2 + p1 * w2,
+            v=v, dv=v1 * w1, ddv=v2 * w1**2 + v1 * w2,
+        )
+
+
+def paper_case(name: str, radius: float = 0.2, speed: float = 1.0,
+               law: MotionLaw | None = None,
+               centre: tuple[float, float, float] | None = None) -> Trajectory:
+    """One of the paper's test cases by name (see :data:`PAPER_CASES`).
+
+    Parameters
+    ----------
+    name : {"traj1-phi90", "traj1-phi45", "traj2-gamma45"}
+    radius, speed : float
+        R [m] and V [m/s] (paper: 0.2 m, 1 m/s).
+    law : MotionLaw, optional
+        Default: the paper's constant speed.
+    centre : 3 floats, optional
+        Default: the cube centre of ``models/orthoglide5.toml``.
+    """
+    if centre is None:
+        from og5_fmi.params import load_machine
+
+        centre = load_machine().geometry.dr
+    law = law or MotionLaw()
+    common = dict(radius=radius, speed=speed, centre=tuple(centre), law=law)
+    if name == "traj1-phi90":
+        return Trajectory("traj1", phi=math.pi / 2, **common)
+    if name == "traj1-phi45":
+        return Trajectory("traj1", phi=math.pi / 4, **common)
+    if name == "traj2-gamma45":
+        return Trajectory("traj2", gamma=math.pi / 4, **common)
+    raise TrajectoryError(f"unknown case {name!r}; known: {', '.join(PAPER_CASES)}")
