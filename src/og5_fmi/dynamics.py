@@ -481,3 +481,83 @@ def forward_dynamics(q, dq, Q, machine: Machine, f_tool=None) -> np.ndarray:
     h = bias_efforts(q, dq, machine, f_tool)
     rhs = np.atleast_2d(np.asarray(Q, dtype=float)) - h
     return np.linalg.solve(M, rhs[..., None])[..., 0]
+
+
+# ============================================================== energy balance
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """Work of the actuators against the change of mechanical energy (paper Fig. 17).
+
+    Attributes
+    ----------
+    work : float
+        ``W = integral(Q . q_dot) dt`` over the trajectory [J].
+    delta_energy : float
+        ``Delta(E_kin + E_pot)`` from start to end [J].
+    friction_work : float
+        ``integral(Q_f . q_dot) dt``, the friction dissipation [J].
+    tool_work : float
+        Work the actuators do against the tool force, ``-integral(f_tool . v_tip) dt`` [J].
+    max_abs_delta_energy : float
+        ``max_t |E(t) - E(0)|`` [J], the scale of the balance.
+    """
+
+    work: float
+    delta_energy: float
+    friction_work: float
+    tool_work: float
+    max_abs_delta_energy: float
+
+    @property
+    def residual(self) -> float:
+        """``W - Delta E - W_friction - W_tool`` [J]; zero for an exact model."""
+        return self.work - self.delta_energy - self.friction_work - self.tool_work
+
+
+def energy_balance(trajectory, machine: Machine, f_tool=None, order: int = 10,
+                   per_segment: int = 64) -> EnergyBalance:
+    """Energy balance over a trajectory by composite Gauss-Legendre quadrature.
+
+    The integrand ``Q . q_dot`` is smooth between the motion law's breakpoints, so the
+    quadrature is exact to rounding well below the 1e-6 the balance is judged by.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    machine : Machine
+    f_tool : array_like (3,), optional
+        Constant tool force [N].
+    order : int
+        Gauss points per sub-interval.
+    per_segment : int
+        Sub-intervals between consecutive breakpoints.
+    """
+    bp = trajectory.profile.breakpoints()
+    x, w = np.polynomial.legendre.leggauss(order)
+    edges = np.concatenate([np.linspace(a, b, per_segment + 1)[:-1]
+                            for a, b in zip(bp[:-1], bp[1:], strict=True)] + [bp[-1:]])
+    a, b = edges[:-1], edges[1:]
+    half = 0.5 * (b - a)
+    t = (0.5 * (a + b))[:, None] + half[:, None] * x[None, :]
+    wt = (half[:, None] * w[None, :]).ravel()
+    samples = trajectory.sample(t=t.ravel())
+    ft = None if f_tool is None else np.broadcast_to(np.asarray(f_tool, float), (len(wt), 3))
+    res = inverse_dynamics(samples, machine, ft, with_mass=False)
+    dq = res.joints.dq
+    fr = machine.friction
+    q_f = np.asarray(fr.b_visc) * dq + np.asarray(fr.f_coul) * np.sign(dq)
+    tool_power = np.zeros(len(wt))
+    if f_tool is not None:
+        v_tip = samples.dp + machine.geometry.tool_length * samples.dv
+        tool_power = -np.einsum("ij,ij->i", ft, v_tip)
+    ends = inverse_dynamics(trajectory.sample(t=np.linspace(0, trajectory.duration, 2001)),
+                            machine, with_mass=False)
+    e = ends.energy
+    return EnergyBalance(
+        work=float(wt @ res.P_mech),
+        delta_energy=float(e[-1] - e[0]),
+        friction_work=float(wt @ np.einsum("ij,ij->i", q_f, dq)),
+        tool_work=float(wt @ tool_power),
+        max_abs_delta_energy=float(np.abs(e - e[0]).max()),
+    )

@@ -48,6 +48,13 @@ from og5_fmi.errors import (
 from og5_fmi.ops import NUMPY, cross, dot
 from og5_fmi.params import Geometry
 
+#: The paper's Table I: max |joint rate| [m/s] and |joint acceleration| [m/s2] per case.
+PAPER_TABLE_I = {
+    "traj1-phi90": dict(Vx=0.12, Vy=1.01, Vz=1.06, Ax=0.62, Ay=6.32, Az=6.32),
+    "traj1-phi45": dict(Vx=0.77, Vy=0.77, Vz=1.07, Ax=4.51, Ay=4.51, Az=6.33),
+    "traj2-gamma45": dict(Vx=1.06, Vy=1.06, Vz=0.12, Ax=6.31, Ay=6.31, Az=0.66),
+}
+
 #: Relative tolerance on |v| = 1 (DESIGN.md Sec. 3).
 UNIT_TOL = 1e-6
 #: Singularity guard: minimum of |v x e1|^2, |v x e2|^2 and |e3 x e4|^2.
@@ -410,7 +417,8 @@ def wrist_frames(theta) -> dict[str, np.ndarray]:
     return {"proximal_1": rx, "proximal_2": ry, "distal": dist, "terminal": term}
 
 
-def joint_motion(samples, geometry: Geometry, check: bool = True) -> JointSamples:
+def joint_motion(samples, geometry: Geometry, check: bool = True,
+                 chunk: int = 16384) -> JointSamples:
     """Joint motion q, q_dot, q_ddot for task-space samples (3-axis and wrist IK).
 
     Parameters
@@ -418,15 +426,45 @@ def joint_motion(samples, geometry: Geometry, check: bool = True) -> JointSample
     samples : TaskSamples
     geometry : Geometry
     check : bool
-        Validate reach, stroke, |v|, wrist singularity and range (default True).
+        Validate reach, stroke, |v|, wrist singularity and range, finiteness (default
+        True); an invalid sample raises the specific :class:`~og5_fmi.errors.Og5Error`.
+    chunk : int
+        Samples per evaluation block (keeps temporaries in cache: ~2x faster at 1e6).
     """
     t = samples.t
-    rho, drho, ddrho = inverse_kinematics_3axis(samples.p, samples.dp, samples.ddp,
-                                                geometry, t, check)
-    th, dth, ddth = inverse_kinematics_wrist(samples.v, samples.dv, samples.ddv,
-                                             geometry, t, check)
-    return JointSamples(t, np.hstack([rho, th]), np.hstack([drho, dth]),
-                        np.hstack([ddrho, ddth]))
+    n = len(samples)
+    q, dq, ddq = np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5))
+    d_min = np.empty(n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for a in range(0, n, chunk):
+            sl = slice(a, min(n, a + chunk))
+            c = {k: (getattr(samples, k)[sl, 0], getattr(samples, k)[sl, 1],
+                     getattr(samples, k)[sl, 2]) for k in ("p", "dp", "ddp", "v", "dv", "ddv")}
+            legs = three_axis_ik_c(c["p"], c["dp"], c["ddp"], geometry.L, NUMPY)
+            w1, w2 = wrist_ik_c(c["v"], c["dv"], c["ddv"], NUMPY)
+            for i in range(3):
+                q[sl, i], dq[sl, i], ddq[sl, i] = legs[i][0], legs[i][1], legs[i][2]
+            for i, w in ((3, w1), (4, w2)):
+                q[sl, i], dq[sl, i], ddq[sl, i] = w[0], w[1], w[2]
+            d_min[sl] = np.minimum(w1[3], w2[3])
+    if check:
+        # Fast screen on the results; the detailed checks find and name the culprit.
+        v = samples.v
+        vnorm2 = np.einsum("ij,ij->i", v, v)
+        ok = (np.isfinite(q).all() and np.isfinite(dq).all() and np.isfinite(ddq).all()
+              and q[:, :3].min() >= geometry.rho_min and q[:, :3].max() <= geometry.rho_max
+              and np.abs(q[:, 3:]).max() <= geometry.wrist_range
+              and np.abs(vnorm2 - 1.0).max() <= UNIT_TOL and d_min.min() >= SINGULAR_TOL)
+        if not ok:
+            check_finite("t", t)
+            for name in ("p", "dp", "ddp", "v", "dv", "ddv"):
+                check_finite(name, getattr(samples, name), t)
+            check_reach(samples.p, geometry, t)
+            check_stroke(q[:, :3], geometry, t)
+            check_tool_axis(v, t)
+            check_wrist(v, geometry, t)
+            raise_first(np.ones(n, bool), ToolAxisError, "invalid tool axis", vnorm2, t)
+    return JointSamples(t, q, dq, ddq)
 
 
 def table1(samples, geometry: Geometry) -> dict[str, float]:

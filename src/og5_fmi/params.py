@@ -240,7 +240,8 @@ def machine_from_dict(doc: Mapping[str, Any], source: str = "<dict>") -> Machine
     return machine
 
 
-def load_machine(path: str | os.PathLike | None = None, overrides: Mapping | None = None) -> Machine:
+def load_machine(path: str | os.PathLike | None = None,
+                 overrides: Mapping | None = None) -> Machine:
     """Load machine parameters from a TOML file (default ``models/orthoglide5.toml``).
 
     Parameters

@@ -92,7 +92,8 @@ class MotionLaw:
 
     def __post_init__(self):
         if self.kind not in ("constant", "smooth"):
-            raise TrajectoryError(f"motion law kind must be 'constant' or 'smooth', got {self.kind!r}")
+            raise TrajectoryError(
+                f"motion law kind must be 'constant' or 'smooth', got {self.kind!r}")
         for name in ("accel", "jerk"):
             val = getattr(self, name)
             if not (math.isfinite(val) and val > 0):
@@ -262,7 +263,7 @@ class Trajectory:
                 raise TrajectoryError(f"{name} must be finite, got {getattr(self, name)}")
         if len(self.centre) != 3 or not all(math.isfinite(c) for c in self.centre):
             raise TrajectoryError(f"centre must be 3 finite numbers, got {self.centre}")
-        self.profile  # fits the law: raises early if infeasible
+        _ = self.profile  # fits the law: raises early if infeasible
 
     @property
     def psi_end(self) -> float:
