@@ -121,6 +121,14 @@ def cmd_dynamics(args) -> int:
     return 0
 
 
+def cmd_build_fmu(args) -> int:
+    from og5_fmi.fmubuild import build_all
+
+    for path in build_all(args.dest, args.params):
+        print(f"wrote {path}")
+    return 0
+
+
 def cmd_study(args) -> int:
     # Until the drive-sizing study exists, the main job prints the reproduced Table I.
     ns = argparse.Namespace(radius=0.2, speed=1.0, samples=20001, json=False, params=None)
@@ -146,6 +154,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trajectory_args(p)
     p.add_argument("--plot", metavar="FILE.png", help="write the figure")
     p.set_defaults(func=cmd_dynamics)
+    p = sub.add_parser("build-fmu", help="build the FMUs into models/")
+    p.add_argument("--dest", default=None, help="output folder (default models/)")
+    p.add_argument("--params", default=None, help="machine parameter TOML for the defaults")
+    p.set_defaults(func=cmd_build_fmu)
     p = sub.add_parser("study", help="the main job (for now: the reproduced Table I)")
     p.set_defaults(func=cmd_study)
     return ap

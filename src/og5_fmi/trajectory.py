@@ -352,6 +352,12 @@ class Trajectory:
             v=v, dv=v1 * w1, ddv=v2 * w1**2 + v1 * w2,
         )
 
+    def sample_at(self, t: float) -> list[float]:
+        """The 18 task-space values at one time t [s]: p, dp, ddp, v, dv, ddv (x, y, z each),
+        as plain floats in the order of the FMU contract's motion inputs."""
+        s = self.sample(t=np.array([float(t)]))
+        return [float(x) for a in (s.p, s.dp, s.ddp, s.v, s.dv, s.ddv) for x in a[0]]
+
 
 def paper_case(name: str, radius: float = 0.2, speed: float = 1.0,
                law: MotionLaw | None = None,

@@ -1,0 +1,11 @@
+"""Build the og5-fmi FMUs into models/ (same as ``og5 build-fmu``).
+
+Usage: ``python build_fmu.py [--dest DIR] [--params FILE.toml]``
+"""
+
+import sys
+
+from og5_fmi.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main(["build-fmu", *sys.argv[1:]]))

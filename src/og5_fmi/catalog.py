@@ -1,0 +1,451 @@
+"""Motor / actuator catalogue: servo motors for the 3-axis, harmonic-drive actuators for the wrist.
+
+The data file (default ``models/motors.toml``) holds every value as an inline table
+``{value, unit, source}`` in SI units. :func:`load_catalog` checks keys, units, signs and
+physical consistency and returns a frozen :class:`Catalog`; errors are
+:class:`~og5_fmi.errors.ParameterError` naming the entry and the key.
+
+Electrical convention (shared with :mod:`og5_fmi.drive`): a DC-equivalent brushless model
+with two phases in series. ``resistance`` and ``inductance`` are phase-to-phase values,
+torque = ``torque_constant`` * i, back-EMF = ``torque_constant`` * omega (k_e = k_t in V.s/rad),
+and the winding voltage ``R i + L di/dt + k_t omega`` must stay within ``bus_voltage``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from og5_fmi.errors import ParameterError
+from og5_fmi.params import models_dir
+
+#: Motor keys of every entry: key -> (unit, Motor field).
+_MOTOR_KEYS: dict[str, tuple[str, str]] = {
+    "rated_power": ("W", "rated_power"),
+    "rated_torque": ("N.m", "rated_torque"),
+    "peak_torque": ("N.m", "peak_torque"),
+    "rated_speed": ("rad/s", "rated_speed"),
+    "max_speed": ("rad/s", "max_speed"),
+    "rotor_inertia": ("kg.m2", "rotor_inertia"),
+    "torque_constant": ("N.m/A", "torque_constant"),
+    "resistance_phase_phase": ("ohm", "resistance"),
+    "inductance_phase_phase": ("H", "inductance"),
+    "bus_voltage": ("V", "bus_voltage"),
+    "thermal_time_constant": ("s", "thermal_time_constant"),
+    "mass": ("kg", "mass"),
+}
+#: Optional motor keys (default 0).
+_MOTOR_OPTIONAL: dict[str, tuple[str, str]] = {
+    "viscous_damping": ("N.m.s/rad", "viscous_damping"),
+}
+#: Harmonic-drive keys of wrist entries: key -> (unit, HarmonicDrive field).
+_GEAR_KEYS: dict[str, tuple[str, str]] = {
+    "gear_ratio": ("1", "ratio"),
+    "gear_efficiency": ("1", "efficiency"),
+    "gear_inertia": ("kg.m2", "inertia"),
+    "gear_rated_torque": ("N.m", "rated_torque"),
+    "gear_repeated_peak_torque": ("N.m", "repeated_peak_torque"),
+    "gear_mean_torque_limit": ("N.m", "mean_torque_limit"),
+    "gear_momentary_peak_torque": ("N.m", "momentary_peak_torque"),
+    "gear_max_input_speed": ("rad/s", "max_input_speed"),
+}
+_SCREW_KEYS: dict[str, tuple[str, str]] = {
+    "lead": ("m/rev", "lead"),
+    "efficiency": ("1", "efficiency"),
+    "inertia": ("kg.m2", "inertia"),
+}
+#: Keys allowed to be zero (the rest must be > 0).
+_MAY_BE_ZERO = {"viscous_damping", "inertia", "gear_inertia"}
+#: Relative tolerance of rated_power against rated_torque * rated_speed.
+POWER_TOLERANCE = 0.10
+
+
+@dataclass(frozen=True)
+class HarmonicDrive:
+    """Harmonic drive (strain-wave gear) of a wrist actuator.
+
+    Attributes
+    ----------
+    ratio : float
+        Reduction ratio N = omega_input / omega_output [1].
+    efficiency : float
+        Efficiency in (0, 1] [1], applied in the direction of the power flow.
+    inertia : float
+        Wave generator inertia referred to the input (motor) shaft [kg.m2].
+    rated_torque, repeated_peak_torque, mean_torque_limit, momentary_peak_torque : float
+        Output-side torque limits [N.m].
+    max_input_speed : float
+        Maximum input (motor-side) speed [rad/s].
+    """
+
+    ratio: float
+    efficiency: float
+    inertia: float
+    rated_torque: float
+    repeated_peak_torque: float
+    mean_torque_limit: float
+    momentary_peak_torque: float
+    max_input_speed: float
+
+
+@dataclass(frozen=True)
+class BallScrew:
+    """Ball screw of a prismatic axis (direct drive from the motor).
+
+    Attributes
+    ----------
+    lead : float
+        Travel per screw revolution [m/rev].
+    efficiency : float
+        Efficiency in (0, 1] [1], applied in the direction of the power flow.
+    inertia : float
+        Screw, coupling and bearing inertia referred to the motor shaft [kg.m2].
+    """
+
+    lead: float
+    efficiency: float
+    inertia: float
+
+    @property
+    def ratio(self) -> float:
+        """Motor angle per joint travel N = 2 pi / lead [rad/m]."""
+        return 2.0 * math.pi / self.lead
+
+
+@dataclass(frozen=True)
+class Motor:
+    """A servo motor (prismatic family) or a harmonic-drive servo actuator (wrist family).
+
+    Motor-side data are at the motor shaft (the gear input for wrist actuators).
+
+    Attributes
+    ----------
+    name : str
+        Catalogue name, e.g. ``"NX430 EAF"``.
+    family : str
+        ``"prismatic"`` or ``"wrist"``.
+    rated_power : float
+        Rated power [W].
+    rated_torque, peak_torque : float
+        Continuous (at rated speed) and peak motor torque [N.m].
+    rated_speed, max_speed : float
+        Rated and maximum motor speed [rad/s].
+    rotor_inertia : float
+        Rotor inertia [kg.m2].
+    torque_constant : float
+        DC-equivalent torque constant k_t = back-EMF constant k_e [N.m/A] = [V.s/rad].
+    resistance, inductance : float
+        Phase-to-phase winding resistance [ohm] and inductance [H].
+    bus_voltage : float
+        DC bus voltage available to the winding [V].
+    thermal_time_constant : float
+        Winding thermal time constant [s].
+    mass : float
+        Mass of the motor (of the whole actuator for wrist entries) [kg].
+    viscous_damping : float
+        Motor-side viscous loss coefficient [N.m.s/rad].
+    gear : HarmonicDrive or None
+        Built-in harmonic drive of a wrist actuator; None for prismatic motors.
+    sources : mapping of str to str
+        Source of each value, by TOML key.
+    """
+
+    name: str
+    family: str
+    rated_power: float
+    rated_torque: float
+    peak_torque: float
+    rated_speed: float
+    max_speed: float
+    rotor_inertia: float
+    torque_constant: float
+    resistance: float
+    inductance: float
+    bus_voltage: float
+    thermal_time_constant: float
+    mass: float
+    viscous_damping: float = 0.0
+    gear: HarmonicDrive | None = None
+    sources: Mapping[str, str] | None = None
+
+    @property
+    def electrical_time_constant(self) -> float:
+        """Winding time constant L/R [s]."""
+        return self.inductance / self.resistance
+
+    @property
+    def rated_current(self) -> float:
+        """Current at rated torque [A]."""
+        return self.rated_torque / self.torque_constant
+
+    @property
+    def peak_current(self) -> float:
+        """Current at peak torque [A]."""
+        return self.peak_torque / self.torque_constant
+
+    @property
+    def is_estimate(self) -> bool:
+        """True if any value's source starts with ``estimate``."""
+        return any(s.startswith("estimate") for s in (self.sources or {}).values())
+
+
+@dataclass(frozen=True)
+class Catalog:
+    """The motor catalogue.
+
+    Attributes
+    ----------
+    prismatic : tuple of Motor
+        Servo motors for the ball-screw axes, sorted by rated torque (then rated power).
+    wrist : tuple of Motor
+        Harmonic-drive actuators, sorted by gear rated output torque (then ratio).
+    ball_screw : BallScrew
+        Default ball screw of the prismatic axes.
+    source : str
+        File the catalogue was read from.
+    """
+
+    prismatic: tuple[Motor, ...]
+    wrist: tuple[Motor, ...]
+    ball_screw: BallScrew
+    source: str = "<dict>"
+
+    def __getitem__(self, name: str) -> Motor:
+        for m in self:
+            if m.name == name:
+                return m
+        raise KeyError(f"no motor named {name!r} in the catalogue ({self.names()})")
+
+    def __contains__(self, name: object) -> bool:
+        return any(m.name == name for m in self)
+
+    def __iter__(self) -> Iterator[Motor]:
+        yield from self.prismatic
+        yield from self.wrist
+
+    def __len__(self) -> int:
+        return len(self.prismatic) + len(self.wrist)
+
+    def names(self) -> list[str]:
+        """All entry names, prismatic first, each family in size order."""
+        return [m.name for m in self]
+
+
+def default_catalog_file() -> Path:
+    """Path of the default catalogue ``models/motors.toml``."""
+    return models_dir() / "motors.toml"
+
+
+def _value(table: Mapping[str, Any], where: str, key: str, unit: str, required: bool = True):
+    """Fetch ``table[key]`` as a float after checking the ``{value, unit, source}`` layout."""
+    if key not in table:
+        if not required:
+            return None, None
+        raise ParameterError(f"{where}: missing key '{key}'")
+    node = table[key]
+    if not isinstance(node, Mapping) or "value" not in node:
+        raise ParameterError(f"{where}: '{key}' must be a table {{value, unit, source}}")
+    for meta in ("unit", "source"):
+        if meta not in node:
+            raise ParameterError(f"{where}: '{key}' has no '{meta}'")
+    if node["unit"] != unit:
+        raise ParameterError(f"{where}: '{key}' has unit '{node['unit']}', expected '{unit}'")
+    raw = node["value"]
+    if isinstance(raw, bool) or not isinstance(raw, int | float):
+        raise ParameterError(f"{where}: '{key}' value {raw!r} is not a number")
+    val = float(raw)
+    if not math.isfinite(val):
+        raise ParameterError(f"{where}: '{key}' value {raw!r} is not finite")
+    if key in _MAY_BE_ZERO:
+        if val < 0:
+            raise ParameterError(f"{where}: '{key}' must be >= 0 {unit}, got {val}")
+    elif val <= 0:
+        raise ParameterError(f"{where}: '{key}' must be > 0 {unit}, got {val}")
+    return val, str(node["source"])
+
+
+def _fields(table, where, keys, required=True):
+    vals: dict[str, float] = {}
+    srcs: dict[str, str] = {}
+    for key, (unit, field_name) in keys.items():
+        v, s = _value(table, where, key, unit, required)
+        if v is not None:
+            vals[field_name] = v
+            srcs[key] = s
+    return vals, srcs
+
+
+def _check_unknown(table: Mapping[str, Any], where: str, allowed) -> None:
+    for key in table:
+        if key not in allowed:
+            raise ParameterError(f"{where}: unknown key '{key}'")
+
+
+def _motor(name: str, family: str, table: Mapping[str, Any]) -> Motor:
+    where = f"{family}.\"{name}\""
+    if not isinstance(table, Mapping):
+        raise ParameterError(f"{where}: must be a table")
+    allowed = set(_MOTOR_KEYS) | set(_MOTOR_OPTIONAL)
+    if family == "wrist":
+        allowed |= set(_GEAR_KEYS)
+    _check_unknown(table, where, allowed)
+    vals, srcs = _fields(table, where, _MOTOR_KEYS)
+    opt, osrc = _fields(table, where, _MOTOR_OPTIONAL, required=False)
+    vals.update(opt)
+    srcs.update(osrc)
+    gear = None
+    if family == "wrist":
+        gvals, gsrc = _fields(table, where, _GEAR_KEYS)
+        srcs.update(gsrc)
+        gear = HarmonicDrive(**gvals)
+    motor = Motor(name=name, family=family, gear=gear, sources=srcs, **vals)
+    validate_motor(motor)
+    return motor
+
+
+def validate_motor(m: Motor) -> None:
+    """Check a :class:`Motor` for physical consistency.
+
+    Raises
+    ------
+    ParameterError
+        Naming the entry and the key: peak torque below rated torque, max speed below
+        rated speed, rated power not within :data:`POWER_TOLERANCE` of
+        rated torque * rated speed, back-EMF at max speed above the bus voltage,
+        efficiency outside (0, 1], gear ratio < 1, gear torque limits out of order
+        (rated <= repeated peak <= momentary peak, mean <= repeated peak), or a gear max
+        input speed below the motor's rated speed.
+    """
+    where = f"{m.family}.\"{m.name}\""
+    for key, (_, field_name) in {**_MOTOR_KEYS, **_MOTOR_OPTIONAL}.items():
+        val = getattr(m, field_name)
+        ok = math.isfinite(val) and (val >= 0 if key in _MAY_BE_ZERO else val > 0)
+        if not ok:
+            raise ParameterError(f"{where}: '{key}' has invalid value {val}")
+    if m.peak_torque < m.rated_torque:
+        raise ParameterError(
+            f"{where}: 'peak_torque' {m.peak_torque} N.m < 'rated_torque' {m.rated_torque} N.m"
+        )
+    if m.max_speed < m.rated_speed:
+        raise ParameterError(
+            f"{where}: 'max_speed' {m.max_speed} rad/s < 'rated_speed' {m.rated_speed} rad/s"
+        )
+    p = m.rated_torque * m.rated_speed
+    if abs(p - m.rated_power) > POWER_TOLERANCE * m.rated_power:
+        raise ParameterError(
+            f"{where}: 'rated_power' {m.rated_power} W differs from rated_torque * rated_speed"
+            f" = {p:.6g} W by more than {POWER_TOLERANCE:.0%}"
+        )
+    emf = m.torque_constant * m.max_speed
+    if emf >= m.bus_voltage:
+        raise ParameterError(
+            f"{where}: 'torque_constant' {m.torque_constant} N.m/A gives a back-EMF of"
+            f" {emf:.6g} V at max_speed, above 'bus_voltage' {m.bus_voltage} V"
+        )
+    g = m.gear
+    if m.family == "wrist" and g is None:
+        raise ParameterError(f"{where}: wrist actuator without gear data ('gear_ratio')")
+    if g is None:
+        return
+    if not 0 < g.efficiency <= 1:
+        raise ParameterError(f"{where}: 'gear_efficiency' must be in (0, 1], got {g.efficiency}")
+    if g.ratio < 1:
+        raise ParameterError(f"{where}: 'gear_ratio' must be >= 1, got {g.ratio}")
+    if g.inertia < 0:
+        raise ParameterError(f"{where}: 'gear_inertia' must be >= 0, got {g.inertia}")
+    if not g.rated_torque <= g.repeated_peak_torque <= g.momentary_peak_torque:
+        raise ParameterError(
+            f"{where}: gear torque limits out of order: need 'gear_rated_torque' {g.rated_torque}"
+            f" <= 'gear_repeated_peak_torque' {g.repeated_peak_torque}"
+            f" <= 'gear_momentary_peak_torque' {g.momentary_peak_torque} N.m"
+        )
+    if g.mean_torque_limit > g.repeated_peak_torque:
+        raise ParameterError(
+            f"{where}: 'gear_mean_torque_limit' {g.mean_torque_limit} N.m >"
+            f" 'gear_repeated_peak_torque' {g.repeated_peak_torque} N.m"
+        )
+    if g.max_input_speed < m.rated_speed:
+        raise ParameterError(
+            f"{where}: 'gear_max_input_speed' {g.max_input_speed} rad/s < motor"
+            f" 'rated_speed' {m.rated_speed} rad/s"
+        )
+
+
+def _ball_screw(doc: Mapping[str, Any]) -> BallScrew:
+    where = "transmission.prismatic"
+    trans = doc.get("transmission")
+    if not isinstance(trans, Mapping) or not isinstance(trans.get("prismatic"), Mapping):
+        raise ParameterError(f"{where}: missing section [transmission.prismatic]")
+    table = trans["prismatic"]
+    _check_unknown(table, where, set(_SCREW_KEYS))
+    vals, _ = _fields(table, where, _SCREW_KEYS)
+    if vals["efficiency"] > 1:
+        raise ParameterError(f"{where}: 'efficiency' must be in (0, 1], got {vals['efficiency']}")
+    return BallScrew(**vals)
+
+
+def catalog_from_dict(doc: Mapping[str, Any], source: str = "<dict>") -> Catalog:
+    """Build and validate a :class:`Catalog` from a parsed catalogue document.
+
+    Parameters
+    ----------
+    doc : mapping
+        Parsed TOML: sections ``prismatic``, ``wrist`` (each a table of entries by name)
+        and ``transmission.prismatic``.
+    source : str
+        Name of the origin, kept in :attr:`Catalog.source`.
+
+    Raises
+    ------
+    ParameterError
+        A section, entry or key is missing or invalid; the message names entry and key.
+    """
+    families = {}
+    for family in ("prismatic", "wrist"):
+        section = doc.get(family)
+        if not isinstance(section, Mapping) or not section:
+            raise ParameterError(f"missing or empty section [{family}]")
+        families[family] = [_motor(name, family, t) for name, t in section.items()]
+    names = [m.name for ms in families.values() for m in ms]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise ParameterError(f"entry names must be unique across families, repeated: {sorted(dup)}")
+    prismatic = tuple(sorted(families["prismatic"], key=lambda m: (m.rated_torque, m.rated_power)))
+    wrist = tuple(
+        sorted(families["wrist"], key=lambda m: (m.gear.rated_torque, m.gear.ratio, m.rated_torque))
+    )
+    return Catalog(prismatic=prismatic, wrist=wrist, ball_screw=_ball_screw(doc), source=source)
+
+
+def load_catalog(path: str | os.PathLike | None = None) -> Catalog:
+    """Load the motor catalogue (default ``models/motors.toml``).
+
+    Parameters
+    ----------
+    path : path-like, optional
+        Catalogue file; defaults to :func:`default_catalog_file`.
+
+    Returns
+    -------
+    Catalog
+        Validated catalogue; ``catalog["NX430 EAF"]`` looks an entry up by name.
+
+    Raises
+    ------
+    ParameterError
+        The file is missing or invalid TOML, or an entry is invalid (entry and key named).
+    """
+    path = Path(path) if path is not None else default_catalog_file()
+    try:
+        with open(path, "rb") as fh:
+            doc = tomllib.load(fh)
+    except FileNotFoundError as exc:
+        raise ParameterError(f"motor catalogue not found: {path}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: invalid TOML: {exc}") from exc
+    return catalog_from_dict(doc, source=str(path))

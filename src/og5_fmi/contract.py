@@ -1,0 +1,235 @@
+"""The FMU contract (``shared/DESIGN.md`` Sec. 3): variables, units, descriptions, checks.
+
+Shared by the FMU adapters in ``fmu_src/`` (which register these variables) and by the
+FMU builder (which writes units, dependencies and unit definitions into the
+modelDescription). :func:`evaluate` is the per-step path of ``Og5InverseDynamics``: the
+one model of :mod:`og5_fmi.dynamics` on plain floats, behind the input checks of
+:func:`input_problem`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+from og5_fmi.dynamics import INPUT_NAMES, OUTPUT_NAMES, PARAM_NAMES, flat_params, inverse_dynamics_c
+from og5_fmi.kinematics import SINGULAR_TOL, UNIT_TOL
+from og5_fmi.ops import MATH
+from og5_fmi.params import WRIST_BODIES, Machine
+
+_AXES = ("x", "y", "z")
+
+#: Input variables of Og5InverseDynamics: (name, unit, description).
+INPUTS: tuple[tuple[str, str, str], ...] = tuple(
+    [(f"p_{a}", "m", f"wrist centre P, {a} component (world frame)") for a in _AXES]
+    + [(f"dp_{a}", "m/s", f"velocity of P, {a} component") for a in _AXES]
+    + [(f"ddp_{a}", "m/s2", f"acceleration of P, {a} component") for a in _AXES]
+    + [(f"v_{a}", "1", f"unit tool axis v, {a} component (home: (0, 0, -1))") for a in _AXES]
+    + [(f"dv_{a}", "1/s", f"time derivative of v, {a} component") for a in _AXES]
+    + [(f"ddv_{a}", "1/s2", f"second time derivative of v, {a} component") for a in _AXES]
+    + [(f"f_tool_{a}", "N", f"force of the workpiece on the tool tip, {a} component")
+       for a in _AXES]
+)
+assert tuple(n for n, _, _ in INPUTS) == INPUT_NAMES
+
+_JOINT_DESC = ("prismatic joint along x", "prismatic joint along y", "prismatic joint along z")
+_outputs: list[tuple[str, str, str]] = []
+for _pre, _u, _w in (("", "m", "position"), ("d", "m/s", "rate"), ("dd", "m/s2", "acceleration")):
+    _outputs += [(f"{_pre}rho_{i}", _u, f"{_JOINT_DESC[i - 1]}, {_w}") for i in (1, 2, 3)]
+for _pre, _u, _w in (("", "rad", "angle"), ("d", "rad/s", "rate"),
+                     ("dd", "rad/s2", "acceleration")):
+    _outputs += [(f"{_pre}theta_{i}", _u, f"wrist actuator {i} (axis e{i}), {_w}") for i in (1, 2)]
+_outputs += [(f"F_{i}", "N", f"actuator force of prismatic joint {i}") for i in (1, 2, 3)]
+_outputs += [(f"T_{i}", "N.m", f"actuator torque of wrist actuator {i}") for i in (1, 2)]
+_outputs += [
+    ("E_kin", "J", "kinetic energy of the mechanism (rotors excluded)"),
+    ("E_pot", "J", "potential energy of the mechanism in gravity"),
+    ("P_mech", "W", "mechanical power of the actuators, Q . q_dot"),
+]
+_outputs += [(f"M_{i}{i}", "kg", f"joint-space mass matrix diagonal, prismatic joint {i}")
+             for i in (1, 2, 3)]
+_outputs += [(f"M_{i}{i}", "kg.m2", f"joint-space mass matrix diagonal, wrist actuator {i - 3}")
+             for i in (4, 5)]
+#: Output variables of Og5InverseDynamics: (name, unit, description).
+OUTPUTS: tuple[tuple[str, str, str], ...] = tuple(_outputs)
+assert tuple(n for n, _, _ in OUTPUTS) == OUTPUT_NAMES
+
+_BODY_DESC = {
+    "m": ("kg", "mass of the {b}"),
+    "com_x": ("m", "{b} centre of mass from W, body-frame x"),
+    "com_y": ("m", "{b} centre of mass from W, body-frame y"),
+    "com_z": ("m", "{b} centre of mass from W, body-frame z"),
+    "I_xx": ("kg.m2", "{b} inertia tensor element xx about its centre of mass (body frame)"),
+    "I_yy": ("kg.m2", "{b} inertia tensor element yy about its centre of mass (body frame)"),
+    "I_zz": ("kg.m2", "{b} inertia tensor element zz about its centre of mass (body frame)"),
+    "I_xy": ("kg.m2", "{b} inertia tensor element xy (= -integral x y dm), body frame"),
+    "I_xz": ("kg.m2", "{b} inertia tensor element xz (= -integral x z dm), body frame"),
+    "I_yz": ("kg.m2", "{b} inertia tensor element yz (= -integral y z dm), body frame"),
+}
+_params: list[tuple[str, str, str]] = [
+    ("L", "m", "leg (parallelogram) length"),
+    ("g_z", "m/s2", "gravity, z component (world z points up)"),
+    ("m_carriage", "kg", "mass of each prismatic carriage"),
+    ("m_bar", "kg", "mass of each parallelogram bar (two per leg)"),
+    ("m_platform", "kg", "mass of the translating platform with the wrist motors"),
+]
+for _b in WRIST_BODIES:
+    for _k, (_u, _d) in _BODY_DESC.items():
+        _params.append((f"{_b}_{_k}", _u, _d.format(b=_b.replace("_", "-"))))
+_params += [(f"b_visc_{i}", "N.s/m" if i <= 3 else "N.m.s/rad",
+             f"viscous friction coefficient of joint {i}") for i in range(1, 6)]
+_params += [(f"f_coul_{i}", "N" if i <= 3 else "N.m",
+             f"Coulomb friction force/torque of joint {i}") for i in range(1, 6)]
+_params += [
+    ("tool_length", "m", "wrist centre to tool tip along v"),
+    ("rho_min", "m", "stroke lower limit of the prismatic joints"),
+    ("rho_max", "m", "stroke upper limit of the prismatic joints"),
+    ("wrist_range", "rad", "usable wrist range, |theta_i| <= wrist_range"),
+]
+#: Parameters of Og5InverseDynamics: (name, unit, description).
+PARAMETERS: tuple[tuple[str, str, str], ...] = tuple(_params)
+
+#: Output variables of Og5Trajectory (the inputs of Og5InverseDynamics but the tool force).
+TRAJECTORY_OUTPUTS = INPUTS[:18]
+
+#: Parameters of Og5Trajectory: (name, unit, description).
+TRAJECTORY_PARAMETERS: tuple[tuple[str, str, str], ...] = (
+    ("kind", "1", "path: 1 = Traj I (semicircle in a vertical plane), 2 = Traj II (circle)"),
+    ("R", "m", "path radius"),
+    ("V", "m/s", "path speed"),
+    ("phi", "rad", "Traj I: angle of the path plane to X"),
+    ("gamma", "rad", "Traj II: angle of the tool axis to the vertical"),
+    ("delta_start", "rad", "Traj I: tool-axis angle delta at the start"),
+    ("delta_end", "rad", "Traj I: tool-axis angle delta at the end"),
+    ("dr_x", "m", "path centre, x"),
+    ("dr_y", "m", "path centre, y"),
+    ("dr_z", "m", "path centre, z"),
+    ("law", "1", "motion law: 0 = constant speed (paper), 1 = smooth jerk-limited ramps"),
+    ("accel", "m/s2", "smooth law: path acceleration limit"),
+    ("jerk", "m/s3", "smooth law: path jerk limit"),
+    ("dwell_start", "s", "rest before the motion"),
+    ("dwell_end", "s", "rest after the motion"),
+)
+
+#: SI base-unit exponents (kg, m, s, rad) of every unit used by the FMUs.
+UNIT_EXPONENTS: dict[str, dict[str, int]] = {
+    "1": {},
+    "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
+    "m/s3": {"m": 1, "s": -3},
+    "1/s": {"s": -1}, "1/s2": {"s": -2},
+    "s": {"s": 1},
+    "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2},
+    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3},
+    "kg": {"kg": 1}, "kg.m2": {"kg": 1, "m": 2},
+    "N.s/m": {"kg": 1, "s": -1}, "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+}
+
+
+def default_parameters(machine: Machine) -> dict[str, float]:
+    """FMU parameter defaults (names of :data:`PARAMETERS`) from a :class:`Machine`."""
+    flat = flat_params(machine)
+    geo = machine.geometry
+    out = {name: flat[name] for name, _, _ in PARAMETERS if name in flat}
+    out.update(rho_min=geo.rho_min, rho_max=geo.rho_max, wrist_range=geo.wrist_range)
+    return out
+
+
+def model_parameters(fmu_params: Mapping[str, float]) -> dict[str, float]:
+    """The model's flat parameters (:data:`PARAM_NAMES`) from FMU parameter values."""
+    prm = {name: float(fmu_params[name]) for name in PARAM_NAMES if name in fmu_params}
+    prm["g_x"] = prm["g_y"] = 0.0
+    return prm
+
+
+def parameter_problem(fmu_params: Mapping[str, float]) -> str | None:
+    """Why a set of FMU parameter values is invalid, or None.
+
+    Checks finiteness, positive length, non-negative masses and friction, stroke order,
+    wrist range in (0, pi/2) and each wrist inertia tensor (positive definite, triangle
+    inequality).
+    """
+    import numpy as np
+
+    for name, _, _ in PARAMETERS:
+        val = fmu_params[name]
+        if not math.isfinite(val):
+            return f"parameter {name} = {val} is not finite"
+    if fmu_params["L"] <= 0:
+        return f"parameter L = {fmu_params['L']} m must be > 0"
+    for name in ("m_carriage", "m_bar", "m_platform", "tool_length", "rho_min") + tuple(
+            f"{b}_m" for b in WRIST_BODIES) + tuple(f"b_visc_{i}" for i in range(1, 6)) + tuple(
+            f"f_coul_{i}" for i in range(1, 6)):
+        if fmu_params[name] < 0:
+            return f"parameter {name} = {fmu_params[name]} must be >= 0"
+    if fmu_params["rho_max"] <= fmu_params["rho_min"]:
+        return (f"parameter rho_max = {fmu_params['rho_max']} m must exceed rho_min = "
+                f"{fmu_params['rho_min']} m")
+    if not 0 < fmu_params["wrist_range"] < math.pi / 2:
+        return f"parameter wrist_range = {fmu_params['wrist_range']} rad must be in (0, pi/2)"
+    for b in WRIST_BODIES:
+        g = {k: fmu_params[f"{b}_I_{k}"] for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
+        tensor = np.array([[g["xx"], g["xy"], g["xz"]], [g["xy"], g["yy"], g["yz"]],
+                           [g["xz"], g["yz"], g["zz"]]])
+        if fmu_params[f"{b}_m"] == 0 and not tensor.any():
+            continue
+        eig = np.linalg.eigvalsh(tensor)
+        if eig[0] <= 0:
+            return (f"parameters {b}_I_*: inertia tensor not positive definite "
+                    f"(principal moments {eig.tolist()} kg.m2)")
+        if eig[2] > eig[0] + eig[1] + 1e-9 * eig[2]:
+            return (f"parameters {b}_I_*: inertia tensor breaks the triangle inequality "
+                    f"(principal moments {eig.tolist()} kg.m2)")
+    return None
+
+
+def input_problem(u: Sequence[float], prm: Mapping[str, float]) -> str | None:
+    """Why the inputs ``u`` (:data:`INPUTS` order) are invalid, or None.
+
+    The message names the variable(s), their value and the rule broken: NaN/Inf, pose out
+    of reach, stroke limit, |v| not 1 within 1e-6, wrist singularity or range.
+    """
+    for (name, _, _), val in zip(INPUTS, u, strict=True):
+        if not math.isfinite(val):
+            return f"input {name} = {val} is not finite"
+    p = u[0:3]
+    L = prm["L"]
+    discs = []
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        disc = L * L - p[j] * p[j] - p[k] * p[k]
+        if disc <= 0:
+            return (f"inputs p_{_AXES[j]} = {p[j]:.9g} m, p_{_AXES[k]} = {p[k]:.9g} m: pose "
+                    f"out of reach of leg {i + 1} (L^2 - p_{_AXES[j]}^2 - p_{_AXES[k]}^2 = "
+                    f"{disc:.6g} m^2 <= 0)")
+        discs.append(disc)
+    for i in range(3):
+        rho = p[i] + math.sqrt(discs[i])
+        if not prm["rho_min"] <= rho <= prm["rho_max"]:
+            return (f"input p = ({p[0]:.9g}, {p[1]:.9g}, {p[2]:.9g}) m: rho_{i + 1} = "
+                    f"{rho:.9g} m outside the stroke [{prm['rho_min']}, {prm['rho_max']}] m")
+    vx, vy, vz = u[9:12]
+    norm = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if abs(norm - 1.0) > UNIT_TOL:
+        return (f"inputs v_x, v_y, v_z = ({vx:.9g}, {vy:.9g}, {vz:.9g}): |v| = {norm:.12g} "
+                f"differs from 1 by more than {UNIT_TOL:g}")
+    if vy * vy + vz * vz < SINGULAR_TOL:
+        return f"inputs v_y = {vy:.9g}, v_z = {vz:.9g}: wrist singular (v parallel to e1)"
+    if vx * vx + vz * vz < SINGULAR_TOL:
+        return f"inputs v_x = {vx:.9g}, v_z = {vz:.9g}: wrist singular (v parallel to e2)"
+    lim = prm["wrist_range"]
+    th1, th2 = math.atan2(vy, -vz), math.atan2(-vx, -vz)
+    if abs(th1) > lim:
+        return (f"inputs v_y = {vy:.9g}, v_z = {vz:.9g}: theta_1 = {math.degrees(th1):.6g} deg "
+                f"outside the wrist range +-{math.degrees(lim):.6g} deg")
+    if abs(th2) > lim:
+        return (f"inputs v_x = {vx:.9g}, v_z = {vz:.9g}: theta_2 = {math.degrees(th2):.6g} deg "
+                f"outside the wrist range +-{math.degrees(lim):.6g} deg")
+    return None
+
+
+def evaluate(u: Sequence[float], prm: Mapping[str, float]) -> tuple[float, ...]:
+    """All outputs (:data:`OUTPUTS` order) for inputs ``u`` on plain floats (no checks)."""
+    out = inverse_dynamics_c(tuple(u[0:3]), tuple(u[3:6]), tuple(u[6:9]), tuple(u[9:12]),
+                             tuple(u[12:15]), tuple(u[15:18]), tuple(u[18:21]), prm, MATH)
+    return tuple(float(out[name]) for name in OUTPUT_NAMES)

@@ -1,0 +1,217 @@
+"""A thin low-level layer over fmpy's ``FMU2Slave`` for the og5-fmi FMUs.
+
+:class:`FmuInstance` extracts an FMU once, instantiates it with a logger that keeps every
+log message (status, category, text), resolves value references by name and exposes the
+FMI calls the co-simulation master needs. FMI call failures raise
+:class:`FmuCallError` with the FMU's status and its last log messages.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from og5_fmi.errors import Og5Error
+
+_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+@dataclass(frozen=True)
+class LogRecord:
+    """One log message of an FMU instance."""
+
+    status: str
+    category: str
+    message: str
+
+
+class FmuCallError(Og5Error):
+    """An FMI call returned a non-OK status.
+
+    Attributes
+    ----------
+    call : str
+        The FMI function (e.g. ``fmi2DoStep``).
+    status : str
+        ``Discard``, ``Error`` or ``Fatal``.
+    log : list of LogRecord
+        The FMU's log messages up to the failure.
+    """
+
+    def __init__(self, fmu: str, call: str, status: str, log: Sequence[LogRecord]):
+        self.fmu, self.call, self.status, self.log = fmu, call, status, list(log)
+        # pythonfmu follows a Python exception with a generic "Fatal py exception" line:
+        # quote the model's own error message before it.
+        errors = [r.message for r in log if r.status == "Error"]
+        detail = errors[-1] if errors else (log[-1].message if log else "no log message")
+        super().__init__(f"{fmu}: {call} returned {status}: {detail}")
+
+
+class FmuInstance:
+    """An instance of a co-simulation FMU, through fmpy.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` file.
+    instance_name : str
+    start_values : dict, optional
+        Parameter values set before initialization (by name).
+    unzip_dir : path-like, optional
+        An already extracted FMU (shared between instances); extracted to a temporary
+        folder (removed by :meth:`free`) otherwise.
+    """
+
+    def __init__(self, path, instance_name: str = "instance", start_values: dict | None = None,
+                 unzip_dir=None, start_time: float = 0.0):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.path = Path(path)
+        if not self.path.exists():
+            raise Og5Error(f"FMU not found: {self.path} (build it with `og5 build-fmu`)")
+        self.model_description = read_model_description(str(self.path))
+        self.name = self.model_description.modelName
+        self._own_dir = unzip_dir is None
+        self.unzip_dir = Path(unzip_dir) if unzip_dir else Path(
+            extract(str(self.path), tempfile.mkdtemp(prefix="og5_fmu_")))
+        self.vr = {v.name: v.valueReference for v in self.model_description.modelVariables}
+        self.types = {v.name: v.type for v in self.model_description.modelVariables}
+        self.log: list[LogRecord] = []
+        self._fmu = FMU2Slave(guid=self.model_description.guid,
+                              unzipDirectory=str(self.unzip_dir),
+                              modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+                              instanceName=instance_name)
+        self._callbacks = self._make_callbacks()
+        self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self._freed = False
+        self.time = start_time
+        self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)
+        self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+        if start_values:
+            self.set(start_values)
+        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+
+    def _make_callbacks(self):
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        def logger(component, instance, status, category, message):
+            self.log.append(LogRecord(_STATUS[status] if 0 <= status < 6 else str(status),
+                                      (category or b"").decode(errors="replace"),
+                                      (message or b"").decode(errors="replace")))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from ctypes import byref
+
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(byref(cb))  # formats the variadic C message for Python
+        except Exception:  # noqa: BLE001 - without the proxy, messages arrive unformatted
+            pass
+        self._logger_ref = logger
+        return cb
+
+    def _call(self, name, fn, *args, **kwargs):
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            return fn(*args, **kwargs)
+        except FMICallException as exc:
+            raise FmuCallError(self.name, name, _STATUS[exc.status], self.log) from None
+
+    def refs(self, names: Sequence[str]) -> list[int]:
+        """Value references of ``names`` (KeyError names the unknown variable)."""
+        try:
+            return [self.vr[n] for n in names]
+        except KeyError as exc:
+            raise Og5Error(f"{self.name} has no variable {exc.args[0]!r}") from None
+
+    def set(self, values: dict) -> None:
+        """Set variables by name (Real or Integer)."""
+        reals = {k: v for k, v in values.items() if self.types.get(k) == "Real"}
+        ints = {k: v for k, v in values.items() if self.types.get(k) == "Integer"}
+        unknown = set(values) - set(reals) - set(ints)
+        if unknown:
+            raise Og5Error(f"{self.name} has no Real/Integer variable {sorted(unknown)[0]!r}")
+        if reals:
+            self._call("fmi2SetReal", self._fmu.setReal, self.refs(list(reals)),
+                       [float(v) for v in reals.values()])
+        if ints:
+            self._call("fmi2SetInteger", self._fmu.setInteger, self.refs(list(ints)),
+                       [int(v) for v in ints.values()])
+
+    def set_real(self, refs: Sequence[int], values: Sequence[float]) -> None:
+        """Set Reals by value reference (the per-step path)."""
+        self._call("fmi2SetReal", self._fmu.setReal, refs, values)
+
+    def get_real(self, refs: Sequence[int]) -> list[float]:
+        """Get Reals by value reference (the per-step path)."""
+        return self._call("fmi2GetReal", self._fmu.getReal, refs)
+
+    def get(self, names: Sequence[str]) -> dict[str, float]:
+        """Get Reals by name."""
+        return dict(zip(names, self.get_real(self.refs(names)), strict=True))
+
+    def do_step(self, step: float) -> None:
+        """Advance from :attr:`time` by ``step`` [s]."""
+        self._call("fmi2DoStep", self._fmu.doStep, currentCommunicationPoint=self.time,
+                   communicationStepSize=step)
+        self.time += step
+
+    def get_state(self):
+        """``fmi2GetFMUstate``."""
+        return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
+
+    def set_state(self, state) -> None:
+        """``fmi2SetFMUstate``."""
+        self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+
+    def serialize_state(self, state) -> bytes:
+        """``fmi2SerializeFMUstate``."""
+        return bytes(self._call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state))
+
+    def deserialize_state(self, data: bytes):
+        """``fmi2DeSerializeFMUstate``."""
+        return self._call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data)
+
+    def reset(self, start_values: dict | None = None, start_time: float = 0.0) -> None:
+        """``fmi2Reset`` and initialize again."""
+        self._call("fmi2Reset", self._fmu.reset)
+        self.time = start_time
+        self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)
+        self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+        if start_values:
+            self.set(start_values)
+        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+
+    def free(self) -> None:
+        """Terminate and free the instance (and the extracted folder if owned)."""
+        if self._freed:
+            return
+        self._freed = True
+        try:
+            self._fmu.terminate()
+        except Exception:  # noqa: BLE001 - terminate after an error may fail; free anyway
+            pass
+        self._fmu.freeInstance()
+        if self._own_dir:
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+    def __enter__(self) -> FmuInstance:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.free()

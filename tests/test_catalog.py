@@ -1,0 +1,218 @@
+"""Tests of the motor catalogue (models/motors.toml) and its validation."""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from og5_fmi.catalog import (
+    BallScrew,
+    Catalog,
+    catalog_from_dict,
+    default_catalog_file,
+    load_catalog,
+)
+from og5_fmi.errors import ParameterError
+
+RPM = 2 * math.pi / 60
+
+
+@pytest.fixture(scope="module")
+def doc() -> dict:
+    with open(default_catalog_file(), "rb") as fh:
+        return tomllib.load(fh)
+
+
+@pytest.fixture(scope="module")
+def cat() -> Catalog:
+    return load_catalog()
+
+
+def test_paper_choices_present(cat):
+    nx = cat["NX430 EAF"]
+    assert nx.family == "prismatic" and nx.gear is None
+    assert nx.rated_power == pytest.approx(1800.0)
+    ffa = cat["FFA 20-80"]
+    assert ffa.family == "wrist"
+    assert ffa.rated_power == pytest.approx(800.0)
+    assert ffa.gear.ratio == pytest.approx(80.0)
+    assert "NX430 EAF" in cat and "NX999" not in cat
+
+
+def test_three_smaller_and_three_larger_alternatives(cat):
+    names = [m.name for m in cat.prismatic]
+    i = names.index("NX430 EAF")
+    assert i >= 3 and len(names) - i - 1 >= 3
+    wnames = [m.name for m in cat.wrist]
+    j = wnames.index("FFA 20-80")
+    assert j >= 3 and len(wnames) - j - 1 >= 3
+
+
+def test_families_sorted_by_size(cat):
+    torques = [m.rated_torque for m in cat.prismatic]
+    assert torques == sorted(torques)
+    gear_t = [m.gear.rated_torque for m in cat.wrist]
+    assert gear_t == sorted(gear_t)
+    assert all(m.gear is not None for m in cat.wrist)
+    assert len(cat) == len(cat.prismatic) + len(cat.wrist)
+
+
+def test_lookup_unknown_name_raises(cat):
+    with pytest.raises(KeyError, match="NX999"):
+        cat["NX999"]
+
+
+def test_every_value_has_unit_and_source(doc):
+    for family in ("prismatic", "wrist"):
+        for name, entry in doc[family].items():
+            for key, node in entry.items():
+                assert set(node) == {"value", "unit", "source"}, (name, key)
+                assert node["source"].strip(), (name, key)
+
+
+def test_units_are_si_in_loaded_values(cat):
+    nx = cat["NX430 EAF"]
+    # rated speed is in rad/s, not rpm: 4200 rpm -> 440 rad/s.
+    assert nx.rated_speed == pytest.approx(4200 * RPM)
+    assert nx.rotor_inertia < 1e-2  # kg.m2, not kg.cm2
+    assert nx.is_estimate
+
+
+def test_power_consistent_with_rated_torque_and_speed(cat):
+    for m in cat:
+        assert m.rated_torque * m.rated_speed == pytest.approx(m.rated_power, rel=0.1), m.name
+
+
+def test_back_emf_below_bus_voltage(cat):
+    for m in cat:
+        assert m.torque_constant * m.max_speed < m.bus_voltage, m.name
+
+
+def test_ball_screw(cat):
+    bs = cat.ball_screw
+    assert isinstance(bs, BallScrew)
+    assert 0.005 <= bs.lead <= 0.05
+    assert bs.ratio == pytest.approx(2 * math.pi / bs.lead)
+    assert 0 < bs.efficiency <= 1
+
+
+def _set(doc, path, value):
+    node = doc
+    for p in path[:-1]:
+        node = node[p]
+    node[path[-1]] = value
+
+
+MUTATIONS = [
+    # (path, new node or None to delete, words the message must contain)
+    (("prismatic", "NX430 EAF", "peak_torque"), None, ["NX430 EAF", "peak_torque", "missing"]),
+    (("prismatic", "NX430 EAF", "rotor_inertia", "unit"), "kg.cm2",
+     ["NX430 EAF", "rotor_inertia", "kg.cm2"]),
+    (("prismatic", "NX310 EAF", "torque_constant", "value"), 0.0,
+     ["NX310 EAF", "torque_constant", "> 0"]),
+    (("prismatic", "NX310 EAF", "resistance_phase_phase", "value"), -1.0,
+     ["NX310 EAF", "resistance_phase_phase"]),
+    (("prismatic", "NX430 EAF", "peak_torque", "value"), 3.0,
+     ["NX430 EAF", "peak_torque", "rated_torque"]),
+    (("prismatic", "NX620 EAF", "max_speed", "value"), 100.0,
+     ["NX620 EAF", "max_speed", "rated_speed"]),
+    (("prismatic", "NX430 EAF", "rated_power", "value"), 3000.0, ["NX430 EAF", "rated_power"]),
+    (("prismatic", "NX430 EAF", "bus_voltage", "value"), 300.0,
+     ["NX430 EAF", "bus_voltage", "back-EMF"]),
+    (("prismatic", "NX430 EAF", "mass", "value"), "heavy", ["NX430 EAF", "mass", "not a number"]),
+    (("prismatic", "NX430 EAF", "mass", "value"), math.nan, ["NX430 EAF", "mass", "finite"]),
+    (("prismatic", "NX430 EAF", "mass"), 4.6, ["NX430 EAF", "mass", "table"]),
+    (("prismatic", "NX430 EAF", "colour"), {"value": 1.0, "unit": "1", "source": "x"},
+     ["NX430 EAF", "colour", "unknown"]),
+    (("wrist", "FFA 20-80", "gear_ratio"), None, ["FFA 20-80", "gear_ratio", "missing"]),
+    (("wrist", "FFA 20-80", "gear_efficiency", "value"), 1.2, ["FFA 20-80", "gear_efficiency"]),
+    (("wrist", "FFA 25-80", "gear_repeated_peak_torque", "value"), 500.0,
+     ["FFA 25-80", "gear_repeated_peak_torque", "gear_momentary_peak_torque"]),
+    (("wrist", "FFA 25-80", "gear_mean_torque_limit", "value"), 200.0,
+     ["FFA 25-80", "gear_mean_torque_limit"]),
+    (("wrist", "FFA 17-80", "gear_max_input_speed", "value"), 100.0,
+     ["FFA 17-80", "gear_max_input_speed"]),
+    (("wrist", "FFA 17-80", "gear_max_input_speed", "unit"), "rpm",
+     ["FFA 17-80", "gear_max_input_speed", "rpm"]),
+    (("prismatic", "NX210 EAF", "viscous_damping", "value"), -1e-5,
+     ["NX210 EAF", "viscous_damping", ">= 0"]),
+    (("transmission", "prismatic", "lead"), None, ["transmission.prismatic", "lead"]),
+    (("transmission", "prismatic", "lead", "unit"), "mm", ["transmission.prismatic", "lead", "mm"]),
+    (("transmission", "prismatic", "efficiency", "value"), 1.5,
+     ["transmission.prismatic", "efficiency"]),
+    (("transmission",), None, ["transmission.prismatic", "missing"]),
+    (("wrist",), None, ["wrist", "missing"]),
+]
+
+
+@pytest.mark.parametrize(("path", "value", "words"), MUTATIONS,
+                         ids=[".".join(map(str, m[0])) + f"={m[1]!r}"[:20] for m in MUTATIONS])
+def test_validation_error_names_entry_and_key(doc, path, value, words):
+    bad = copy.deepcopy(doc)
+    if value is None:
+        node = bad
+        for p in path[:-1]:
+            node = node[p]
+        del node[path[-1]]
+    else:
+        _set(bad, path, value)
+    with pytest.raises(ParameterError) as info:
+        catalog_from_dict(bad)
+    msg = str(info.value)
+    for w in words:
+        assert w in msg, (w, msg)
+
+
+def test_unmodified_document_is_valid(doc):
+    # The mutation tests would pass trivially if the pristine document were rejected.
+    cat = catalog_from_dict(copy.deepcopy(doc))
+    assert len(cat.prismatic) == len(doc["prismatic"])
+
+
+def test_duplicate_name_across_families_rejected(doc):
+    bad = copy.deepcopy(doc)
+    bad["wrist"]["NX430 EAF"] = bad["wrist"]["FFA 20-80"]
+    with pytest.raises(ParameterError, match="NX430 EAF"):
+        catalog_from_dict(bad)
+
+
+def test_missing_and_invalid_files(tmp_path):
+    with pytest.raises(ParameterError, match="not found"):
+        load_catalog(tmp_path / "nope.toml")
+    p = tmp_path / "bad.toml"
+    p.write_text("[prismatic\n")
+    with pytest.raises(ParameterError, match="invalid TOML"):
+        load_catalog(p)
+
+
+_REQUIRED_POSITIVE = ["rated_power", "rated_torque", "peak_torque", "rated_speed", "max_speed",
+                      "rotor_inertia", "torque_constant", "resistance_phase_phase",
+                      "inductance_phase_phase", "bus_voltage", "thermal_time_constant", "mass"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(key=st.sampled_from(_REQUIRED_POSITIVE),
+       value=st.floats(max_value=0.0, allow_nan=False, allow_infinity=False),
+       family_entry=st.sampled_from([("prismatic", "NX820 EAF"), ("wrist", "FFA 14-50")]))
+def test_any_non_positive_value_is_rejected(doc, key, value, family_entry):
+    family, entry = family_entry
+    bad = copy.deepcopy(doc)
+    bad[family][entry][key]["value"] = value
+    with pytest.raises(ParameterError) as info:
+        catalog_from_dict(bad)
+    assert entry in str(info.value) and key in str(info.value)
+
+
+@settings(max_examples=30, deadline=None)
+@given(factor=st.floats(min_value=0.05, max_value=0.999))
+def test_peak_below_rated_always_rejected(doc, factor):
+    bad = copy.deepcopy(doc)
+    node = bad["wrist"]["FFA 20-80"]
+    node["peak_torque"]["value"] = node["rated_torque"]["value"] * factor
+    with pytest.raises(ParameterError, match="peak_torque"):
+        catalog_from_dict(bad)

@@ -1,0 +1,355 @@
+"""The pythonfmu FMUs: standard-clean, exact against og5_fmi, hardened, reusable."""
+
+import math
+import subprocess
+import sys
+import textwrap
+import zipfile
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+
+from og5_fmi import contract, fmubuild
+from og5_fmi.dynamics import inverse_dynamics
+from og5_fmi.fmu import FmuCallError, FmuInstance
+from og5_fmi.trajectory import PAPER_CASES, SMOOTH, MotionLaw, Trajectory, paper_case
+
+INPUTS = [n for n, _, _ in contract.INPUTS]
+OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory, machine):
+    dest = tmp_path_factory.mktemp("fmus")
+    fmubuild.build_all(dest)
+    return {name: dest / f"{name}.fmu" for name in fmubuild.FMU_NAMES}
+
+
+def motion_rows(s, f_tool=None):
+    ft = np.zeros((len(s), 3)) if f_tool is None else f_tool
+    return np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv, ft])
+
+
+def reference_rows(res):
+    j = res.joints
+    cols = [j.q[:, :3], j.dq[:, :3], j.ddq[:, :3], j.q[:, 3:], j.dq[:, 3:], j.ddq[:, 3:], res.Q,
+            res.E_kin[:, None], res.E_pot[:, None], res.P_mech[:, None], res.M_diag]
+    return np.hstack(cols)
+
+
+def assert_close(got, ref, rtol=1e-10):
+    scale = np.maximum(np.abs(ref).max(axis=0), 1.0)
+    err = np.abs(got - ref).max(axis=0) / scale
+    worst = int(np.argmax(err))
+    assert err.max() <= rtol, f"{OUTPUTS[worst]}: relative error {err.max():.3g}"
+
+
+def run_slave(path, rows, dt=1e-3):
+    with FmuInstance(path) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        out = []
+        for row in rows:
+            inst.set_real(ins, list(row))
+            inst.do_step(dt)
+            out.append(inst.get_real(outs))
+    return np.array(out)
+
+
+# ------------------------------------------------------------------ standard
+
+@pytest.mark.parametrize("name", fmubuild.FMU_NAMES)
+def test_fmpy_validate_reports_no_problems(fmus, name):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fmus[name])) == []
+    cli = "import sys; from fmpy.cli import main; sys.argv = ['fmpy'] + sys.argv[1:]; main()"
+    out = subprocess.run([sys.executable, "-c", cli, "validate", str(fmus[name])],
+                         capture_output=True, text=True)
+    assert "No problems found" in out.stdout, out.stdout + out.stderr
+
+
+def test_model_description_is_complete(fmus):
+    with zipfile.ZipFile(fmus["Og5InverseDynamics"]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+        names = z.namelist()
+    assert "resources/og5_generated.py" in names and "resources/og5_fmi/dynamics.py" in names
+    assert root.get("version") and "og5-fmi" in root.get("generationTool")
+    cs = root.find("CoSimulation")
+    assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
+    assert root.find("DefaultExperiment").get("stepSize") == "0.001"
+    units = {u.get("name") for u in root.find("UnitDefinitions")}
+    svs = root.find("ModelVariables").findall("ScalarVariable")
+    by_index = {i: sv for i, sv in enumerate(svs, start=1)}
+    for sv in svs:
+        assert sv.get("description"), sv.get("name")
+        assert sv.find("Real").get("unit") in units, sv.get("name")
+    deps = {}
+    for u in root.find("ModelStructure/Outputs"):
+        deps[by_index[int(u.get("index"))].get("name")] = {
+            by_index[int(i)].get("name") for i in u.get("dependencies").split()}
+    assert set(deps) == set(OUTPUTS)
+    assert deps["rho_1"] == {"p_x", "p_y", "p_z"}
+    assert deps["theta_1"] == {"v_y", "v_z"}
+    assert deps["dtheta_2"] == {"v_x", "v_z", "dv_x", "dv_z"}
+    assert deps["M_11"] == {"p_x", "p_y", "p_z"}
+    assert {"f_tool_x", "ddv_z", "ddp_x"} <= deps["F_1"]
+    assert "f_tool_x" not in deps["E_kin"]
+    init = root.find("ModelStructure/InitialUnknowns")
+    assert len(init) == len(OUTPUTS)
+    units_by_name = {sv.get("name"): sv.find("Real").get("unit") for sv in svs}
+    assert units_by_name["F_1"] == "N" and units_by_name["T_2"] == "N.m"
+    assert units_by_name["M_44"] == "kg.m2" and units_by_name["ddtheta_1"] == "rad/s2"
+
+
+# ------------------------------------------------------------------ exactness
+
+def random_trajectories():
+    rng = np.random.default_rng(11)
+    out = []
+    for kind in ("traj1", "traj2", "traj1"):
+        out.append(Trajectory(kind, radius=float(rng.uniform(0.05, 0.2)),
+                              speed=float(rng.uniform(0.3, 1.2)),
+                              phi=float(rng.uniform(-3, 3)), gamma=float(rng.uniform(0, 0.8)),
+                              centre=tuple(rng.uniform(-0.1, 0.0, 3)),
+                              law=MotionLaw("smooth", accel=8.0, jerk=300.0)))
+    return out
+
+
+CASES = [paper_case(c, law=SMOOTH) for c in PAPER_CASES] + [paper_case("traj2-gamma45")] \
+    + random_trajectories()
+
+
+@pytest.mark.parametrize("traj", CASES, ids=lambda t: f"{t.kind}-{t.radius:.3f}-{t.law.kind}")
+def test_low_level_api_matches_og5_fmi(fmus, machine, traj):
+    s = traj.sample(dt=2e-3)
+    f_tool = np.tile([5.0, -8.0, 12.0], (len(s), 1))
+    ref = reference_rows(inverse_dynamics(s, machine, f_tool=f_tool))
+    got = run_slave(fmus["Og5InverseDynamics"], motion_rows(s, f_tool))
+    assert_close(got, ref)
+
+
+@pytest.mark.parametrize("case", PAPER_CASES)
+def test_simulate_fmu_matches_og5_fmi(fmus, machine, case):
+    from fmpy import simulate_fmu
+
+    dt = 1e-3
+    s = paper_case(case, law=SMOOTH).sample(dt=dt)
+    rows = motion_rows(s)
+    sig = np.zeros(len(s), dtype=[("time", float)] + [(n, float) for n in INPUTS])
+    sig["time"] = s.t
+    for k, n in enumerate(INPUTS):
+        sig[n] = rows[:, k]
+    res = simulate_fmu(str(fmus["Og5InverseDynamics"]), start_time=0.0,
+                       stop_time=float(s.t[-1]), step_size=dt, output_interval=dt,
+                       input=sig, output=OUTPUTS)
+    got = np.column_stack([res[n] for n in OUTPUTS])
+    ref = reference_rows(inverse_dynamics(s, machine))
+    # fmpy samples the outputs after doStep(t, h) at t + h: row k holds the outputs of the
+    # inputs applied at t_(k-1) (row 0: the inputs of t = 0). The FMU itself has no lag.
+    assert_close(got[1:], ref[:-1])
+    assert_close(got[:1], ref[:1])
+
+
+def test_direct_feedthrough_without_step(fmus, machine):
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=7)
+    ref = reference_rows(inverse_dynamics(s, machine))
+    rows = motion_rows(s)
+    with FmuInstance(fmus["Og5InverseDynamics"]) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        for k in (2, 5, 3):
+            inst.set_real(ins, list(rows[k]))
+            assert_close(np.array([inst.get_real(outs)]), ref[k:k + 1])
+
+
+def test_state_get_set_serialize_and_reset(fmus, machine):
+    s = paper_case("traj2-gamma45", law=SMOOTH).sample(n=5)
+    rows = motion_rows(s)
+    with FmuInstance(fmus["Og5InverseDynamics"]) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        fresh = inst.get_real(outs)
+        inst.set_real(ins, list(rows[1]))
+        inst.do_step(1e-3)
+        y1 = inst.get_real(outs)
+        state = inst.get_state()
+        blob = inst.serialize_state(state)
+        inst.set_real(ins, list(rows[3]))
+        inst.do_step(1e-3)
+        assert inst.get_real(outs) != y1
+        inst.set_state(state)
+        assert inst.get_real(outs) == y1
+        inst.set_real(ins, list(rows[4]))
+        inst.set_state(inst.deserialize_state(blob))
+        assert inst.get_real(outs) == y1
+        inst.reset()
+        assert inst.get_real(outs) == fresh
+
+
+def test_repeated_instantiation_and_two_live_instances(fmus, machine):
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=4)
+    rows = motion_rows(s)
+    path = fmus["Og5InverseDynamics"]
+    first = None
+    for _ in range(100):
+        with FmuInstance(path) as inst:
+            inst.set_real(inst.refs(INPUTS), list(rows[2]))
+            inst.do_step(1e-3)
+            y = inst.get_real(inst.refs(OUTPUTS))
+        first = first or y
+        assert y == first
+    a, b = FmuInstance(path, "a"), FmuInstance(path, "b")
+    try:
+        ins, outs = a.refs(INPUTS), a.refs(OUTPUTS)
+        a.set_real(ins, list(rows[0]))
+        b.set_real(ins, list(rows[2]))
+        a.do_step(1e-3)
+        b.do_step(1e-3)
+        assert b.get_real(outs) == first
+        ref = reference_rows(inverse_dynamics(s, machine))
+        assert_close(np.array([a.get_real(outs)]), ref[:1])
+    finally:
+        a.free()
+        b.free()
+
+
+# ------------------------------------------------------------------ bad input
+
+def valid_row():
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=3)
+    return list(motion_rows(s)[1])
+
+
+def tilted(deg_y, deg_x=0.0):
+    # tool axis with theta_1 = deg_y (rotation about x), theta_2 = deg_x, no derivatives
+    from og5_fmi.kinematics import forward_kinematics_wrist
+
+    v, _, _ = forward_kinematics_wrist(np.radians([[deg_y, deg_x]]))
+    return list(v[0])
+
+
+BAD = {
+    "unreachable": ({"p_y": 0.7, "p_z": 0.5}, ["p_y", "p_z", "out of reach"]),
+    "stroke": ({"p_x": -0.735, "p_y": 0.2, "p_z": 0.2}, ["rho_1", "-0.01", "stroke"]),
+    "singular": ({"v_x": 1.0, "v_y": 0.0, "v_z": 0.0}, ["v_y", "v_z", "singular"]),
+    "range": (dict(zip(("v_x", "v_y", "v_z"), tilted(80.0), strict=True)),
+              ["theta_1", "80", "range"]),
+    "not unit": ({"v_z": -1.01, "v_x": 0.0, "v_y": 0.0}, ["|v|", "1.01"]),
+    "nan": ({"ddp_y": math.nan}, ["ddp_y", "nan"]),
+    "inf": ({"dv_x": math.inf}, ["dv_x", "inf"]),
+    "nan tool force": ({"f_tool_z": math.nan}, ["f_tool_z", "nan"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_input_discards_step_and_logs_variable_value_time(fmus, case):
+    changes, words = BAD[case]
+    row = valid_row()
+    for name, val in changes.items():
+        row[INPUTS.index(name)] = val
+    with FmuInstance(fmus["Og5InverseDynamics"]) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        inst.set_real(ins, valid_row())
+        inst.do_step(1e-3)
+        good = inst.get_real(outs)
+        inst.set_real(ins, row)
+        with pytest.raises(FmuCallError) as err:
+            inst.do_step(1e-3)
+        assert err.value.status == "Discard"
+        msg = err.value.log[-1].message
+        assert err.value.log[-1].status == "Error"
+        assert "t = 0.001 s" in msg, msg
+        for w in words:
+            assert w in msg, (w, msg)
+        after = inst.get_real(outs)
+        assert after == good and all(math.isfinite(x) for x in after)
+
+
+def test_invalid_parameter_fails_initialization(fmus):
+    with pytest.raises(FmuCallError) as err:
+        FmuInstance(fmus["Og5InverseDynamics"], start_values={"m_bar": -1.0})
+    assert err.value.call == "fmi2ExitInitializationMode"
+    assert "m_bar" in str(err.value) and "-1" in str(err.value)
+    with pytest.raises(FmuCallError, match="terminal_I"):
+        FmuInstance(fmus["Og5InverseDynamics"], start_values={"terminal_I_xx": 1.0})
+
+
+def test_tunable_parameter_changes_outputs(fmus, machine):
+    row = valid_row()
+    with FmuInstance(fmus["Og5InverseDynamics"]) as inst:
+        ins = inst.refs(INPUTS)
+        inst.set_real(ins, row)
+        f1 = inst.get(["F_3"])["F_3"]
+        inst.set({"m_platform": machine.inertia.m_platform + 5.0})
+        f2 = inst.get(["F_3"])["F_3"]
+    assert f2 > f1 + 10.0
+
+
+# ------------------------------------------------------------------ chained use
+
+def test_trajectory_fmu_chained_by_name_equals_og5_fmi(fmus, machine):
+    dt = 1e-3
+    traj = paper_case("traj1-phi45", law=SMOOTH)
+    start = {"kind": 1, "phi": math.pi / 4, "law": 1}
+    with FmuInstance(fmus["Og5Trajectory"], "traj", start_values=start) as src, \
+            FmuInstance(fmus["Og5InverseDynamics"], "dyn") as dyn:
+        names = [n for n, _, _ in contract.TRAJECTORY_OUTPUTS]  # connected by name
+        src_refs, dyn_refs, outs = src.refs(names), dyn.refs(names), dyn.refs(OUTPUTS)
+        rows = []
+        n = int(round(traj.duration / dt))
+        for _ in range(n + 1):
+            dyn.set_real(dyn_refs, src.get_real(src_refs))
+            rows.append(dyn.get_real(outs))
+            dyn.do_step(dt)
+            src.do_step(dt)
+    got = np.array(rows)
+    t = np.arange(n + 1) * dt
+    ref = reference_rows(inverse_dynamics(traj.sample(t=t), machine))
+    assert_close(got, ref)
+
+
+def test_trajectory_fmu_outputs_and_bad_parameter(fmus):
+    traj = Trajectory("traj2", gamma=0.5, radius=0.15, centre=(-0.05, -0.06, -0.07),
+                      law=MotionLaw("smooth"))
+    start = {"kind": 2, "gamma": 0.5, "R": 0.15, "dr_x": -0.05, "dr_y": -0.06, "dr_z": -0.07}
+    names = [n for n, _, _ in contract.TRAJECTORY_OUTPUTS]
+    with FmuInstance(fmus["Og5Trajectory"], start_values=start) as src:
+        for _ in range(37):
+            src.do_step(0.01)
+        got = np.array(src.get_real(src.refs(names)))
+    ref = np.array(traj.sample_at(0.37))
+    assert np.abs(got - ref).max() < 1e-12
+    with pytest.raises(FmuCallError, match="radius"):
+        FmuInstance(fmus["Og5Trajectory"], start_values={"R": -1.0})
+
+
+# ------------------------------------------------------------------ self-contained
+
+def test_fmu_runs_without_installed_og5_fmi(fmus, tmp_path):
+    """The FMU carries og5_fmi: run it in a process where the installed package is hidden."""
+    script = textwrap.dedent(f"""
+        import sys, importlib.abc
+        class Block(importlib.abc.MetaPathFinder):
+            def find_spec(self, name, path=None, target=None):
+                if name.split('.')[0] == 'og5_fmi' and not any(
+                        'og5_fmu_' in str(p) or 'resources' in str(p) for p in (path or [])):
+                    # allow only imports resolved from inside an extracted FMU
+                    for entry in sys.path:
+                        if 'resources' in entry:
+                            return None
+                    raise ImportError('og5_fmi is hidden in this test')
+                return None
+        sys.meta_path.insert(0, Block())
+        sys.path = [p for p in sys.path if not p.endswith('/src')]
+        for m in [m for m in sys.modules if m.startswith('og5_fmi')]:
+            del sys.modules[m]
+        from fmpy import simulate_fmu
+        r = simulate_fmu({str(fmus['Og5InverseDynamics'])!r}, stop_time=0.01, step_size=0.001,
+                         output=['F_3', 'T_1'])
+        import og5_fmi
+        assert 'resources' in og5_fmi.__file__, og5_fmi.__file__
+        print('F_3', r['F_3'][-1], og5_fmi.__file__)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         cwd=tmp_path)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "F_3" in out.stdout and "resources" in out.stdout
