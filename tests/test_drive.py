@@ -182,7 +182,8 @@ def test_reset_with_constant_load_is_an_equilibrium():
     out = run(drive, [(0.3, 0.0, 0.0)] * 200, load=120.0)
     assert abs(out[-1].q - 0.3) < 1e-12
     tr = drive.model.transmission
-    assert out[-1].motor_torque == pytest.approx(120.0 / (tr.ratio * tr.efficiency), rel=1e-12)
+    kappa_mid = 0.5 * (1 / tr.efficiency + tr.efficiency)  # standstill: mid efficiency factor
+    assert out[-1].motor_torque == pytest.approx(120.0 * kappa_mid / tr.ratio, rel=1e-12)
 
 
 # ----------------------------------------------------------------------------- limits
@@ -299,7 +300,7 @@ def _forced_vs_stepped(drive, refs, load, mode, hold=0.0):
     u[3] = m.kappa(mode) * np.asarray(load) / n
     drive.reset(0.0, load_effort=hold)
     x0 = np.zeros(cl.nstates)
-    x0[2:] = m.kappa(MOTORING) * hold / n  # torque, integrator and delayed command
+    x0[2:] = m.kappa_at(0.0, 0.0, hold) * hold / n  # torque, integrator, delayed command
     resp = ct.forced_response(cl, timepts=np.arange(steps + 1) * m.dt,
                               inputs=np.hstack([u, u[:, -1:]]), initial_state=x0)
     out = [drive.step(r[0], r[1], r[2], f) for r, f in zip(refs, load, strict=True)]
@@ -339,16 +340,60 @@ def test_stepped_drive_equals_discretised_linear_system(seed, delay, name):
 
 def test_stepped_drive_equals_linear_system_with_efficiency_in_one_mode():
     # eta < 1, motion and load keep the motoring direction throughout: same linear system.
+    # Start from a moving state (speed far above the efficiency's transition band).
     drive = make("NX430 EAF", 3.0)
     m = drive.model
+    n = m.n
+    v = 0.05  # m/s: 15.7 rad/s at the motor, 8x the 2 rad/s transition band
+    drive.reset(0.0, load_effort=300.0)
+    for k in range(300):  # accelerate to v and settle
+        drive.step(v * k * m.dt, v, 0.0, 300.0)
+    assert drive.omega > 4 * m.transmission.transition_speed
+    k0 = 300
     steps = 400
-    refs = [(0.05 * k * m.dt + 1e-5 * math.sin(0.05 * k), 0.05, 0.0) for k in range(steps)]
-    load = np.full(steps, 300.0)
-    resp, out = _forced_vs_stepped(drive, refs, load, MOTORING, hold=300.0)
+    refs = [(v * (k0 + k) * m.dt + 1e-5 * math.sin(0.05 * k), v, 0.0) for k in range(steps)]
+    cl = m.closed_loop(MOTORING)
+    u = np.zeros((4, steps))
+    u[0] = [n * r[0] for r in refs]
+    u[1] = [n * r[1] for r in refs]
+    u[3] = m.kappa(MOTORING) * 300.0 / n
+    x0 = np.array(drive.state)  # (theta, omega, T, integrator, delayed command)
+    resp = ct.forced_response(cl, timepts=np.arange(steps + 1) * m.dt,
+                              inputs=np.hstack([u, u[:, -1:]]), initial_state=x0)
+    out = [drive.step(r[0], r[1], r[2], 300.0) for r in refs]
     assert not any(o.backdriving for o in out)
     assert not any(o.saturated_torque or o.saturated_voltage for o in out)
-    got = np.array([o.q for o in out]) * m.n
+    got = np.array([o.q for o in out]) * n
     np.testing.assert_allclose(got, resp.outputs[0, 1:], rtol=0, atol=1e-9 * np.max(np.abs(got)))
+
+
+def test_efficiency_factor_is_continuous_through_zero_speed():
+    drive = make("FFA 20-80", 3.0)
+    m = drive.model
+    eta, wt = m.eta, m.transmission.transition_speed
+    f = 5.0  # positive load effort: power flows to the load for omega > 0
+    assert m.kappa_at(10 * wt, 0.0, f) == pytest.approx(1 / eta)
+    assert m.kappa_at(-10 * wt, 0.0, f) == pytest.approx(eta)
+    assert m.kappa_at(0.5 * wt, 0.0, f) == pytest.approx(0.5 * (1 / eta + eta)
+                                                         + 0.25 * (1 / eta - eta))
+    w = np.linspace(-wt, wt, 201)
+    k = np.array([m.kappa_at(x, 0.0, f) for x in w if x != 0.0])
+    assert np.max(np.abs(np.diff(k))) < 0.02 * (1 / eta - eta)
+    assert m.kappa_at(0.0, 0.0, f) == pytest.approx(0.5 * (1 / eta + eta))  # standstill
+
+
+@pytest.mark.parametrize("kappa_kind", ["motoring", "backdriving", "blend"])
+def test_closed_form_step_equals_sample_system(kappa_kind):
+    drive = make("NX430 EAF", 3.0)
+    m = drive.model
+    kappa = {"motoring": 1 / m.eta, "backdriving": m.eta, "blend": 1.0}[kappa_kind]
+    j = m.j_mt + kappa * m.load_inertia / m.n**2
+    from og5_fmi.drive import _plant_ss
+
+    ref = ct.sample_system(_plant_ss(j, m.b, m.tau_i), m.dt, method="zoh")
+    ad, bd = m.discrete(kappa)
+    np.testing.assert_allclose(np.array(ad), ref.A, rtol=1e-9, atol=1e-13)
+    np.testing.assert_allclose(np.array(bd), ref.B, rtol=1e-9, atol=1e-15)
 
 
 # ----------------------------------------------------------------------------- ODE interface

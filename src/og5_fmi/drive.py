@@ -118,6 +118,13 @@ class Transmission:
     effort_limit : float
         Joint-side effort the transmission may carry [N] or [N.m] (inf if none); the drive
         clips the motor torque command to ``effort_limit / ratio``.
+    transition_speed : float
+        Motor-side speed band [rad/s] over which the efficiency factor passes continuously
+        from back-driving to motoring (see :meth:`DriveModel.kappa_at`). Estimate: 2 rad/s
+        (19 rpm, under 1 % of the axes' working speeds). The loss of a real gear or screw is
+        friction, which has no jump at exactly zero speed; a jump would make the model
+        chatter at velocity reversals and under static loads (gravity) and make any
+        sampled solution depend on which side of zero a sample falls.
     """
 
     kind: str
@@ -126,6 +133,7 @@ class Transmission:
     inertia: float = 0.0
     max_input_speed: float = math.inf
     effort_limit: float = math.inf
+    transition_speed: float = 2.0
 
     def __post_init__(self) -> None:
         if self.kind not in ("ball_screw", "harmonic_drive"):
@@ -143,6 +151,9 @@ class Transmission:
                                  f"got {self.max_input_speed}")
         if not self.effort_limit > 0:
             raise ParameterError(f"transmission.effort_limit must be > 0, got {self.effort_limit}")
+        if not (math.isfinite(self.transition_speed) and self.transition_speed > 0):
+            raise ParameterError(f"transmission.transition_speed must be > 0 rad/s, "
+                                 f"got {self.transition_speed}")
 
     @classmethod
     def from_ball_screw(cls, screw: BallScrew) -> Transmission:
@@ -378,8 +389,9 @@ class SampleResult(NamedTuple):
     u: float                 #: torque command applied over the step [N.m]
     integrator: float        #: integrator state for the next sample [N.m]
     u_prev: float            #: command computed now (applied next step if delayed) [N.m]
-    mode: int                #: MOTORING or BACKDRIVING, held over the step
+    mode: int                #: MOTORING or BACKDRIVING (sign of the power flow)
     tau_l: float             #: motor-side load torque kappa f / N, held [N.m]
+    kappa: float             #: efficiency factor held over the step [1]
     saturated_torque: bool
     saturated_voltage: bool
     saturated_speed: bool
@@ -427,14 +439,70 @@ class DriveModel:
         s(self, "tau_i", 1.0 / self.tuning.current_bandwidth)
         s(self, "torque_max", min(m.peak_torque, tr.effort_limit / tr.ratio))
         s(self, "speed_max", min(m.max_speed, tr.max_input_speed))
-        # Discrete plant matrices per direction, nested tuples of floats (fast in the loop).
-        ad, bd = [], []
-        for mode in (MOTORING, BACKDRIVING):
-            sysd = self.plant_discrete(mode)
-            ad.append(tuple(tuple(float(v) for v in row) for row in np.asarray(sysd.A)))
-            bd.append(tuple(tuple(float(v) for v in row) for row in np.asarray(sysd.B)))
-        s(self, "ad", tuple(ad))
-        s(self, "bd", tuple(bd))
+        s(self, "ad", {})  # cache of discrete matrices by kappa (the two pure modes hit it)
+        s(self, "bd", {})
+        s(self, "_e_a", math.exp(-self.dt / self.tau_i))
+
+    # ---- exact zero-order-hold step for any kappa
+    def discrete(self, kappa: float) -> tuple[tuple, tuple]:
+        """Discrete plant rows (A_d, B_d) for the efficiency factor ``kappa`` (exact ZOH).
+
+        Closed form of ``theta' = omega``, ``J omega' = T - b omega - tau_L``,
+        ``tau_i T' = u - T`` over one step with u, tau_L held (equal to
+        ``ct.sample_system(plant, dt, 'zoh')``, which the tests check); cached per kappa.
+        """
+        key = float(kappa)
+        hit = self.ad.get(key)
+        if hit is not None:
+            return hit, self.bd[key]
+        h, a, e_a = self.dt, 1.0 / self.tau_i, self._e_a
+        j = self.j_mt + key * self.load_inertia / self.n**2
+        beta = self.b / j
+        x = beta * h
+        if x < 1e-4:  # series: no cancellation in (h - phi_b) / beta
+            e_b = math.exp(-x)
+            phi_b = h * (1.0 - x / 2.0 + x * x / 6.0 - x**3 / 24.0)
+            psi_b = h * h * (0.5 - x / 6.0 + x * x / 24.0 - x**3 / 120.0)
+        else:
+            e_b = math.exp(-x)
+            phi_b = -math.expm1(-x) / beta
+            psi_b = (h - phi_b) / beta
+        phi_a = -math.expm1(-a * h) / a
+        c = 1.0 / (beta - a)
+        # T(h) = e_a T0 + (1 - e_a) u
+        # omega(h) = e_b w0 + (u - tau_L) phi_b / J + (T0 - u) c (e_a - e_b) / J
+        # theta(h) = th0 + phi_b w0 + (u - tau_L) psi_b / J + (T0 - u) c (phi_a - phi_b) / J
+        kw = c * (e_a - e_b) / j
+        kt = c * (phi_a - phi_b) / j
+        ad = ((1.0, phi_b, kt), (0.0, e_b, kw), (0.0, 0.0, e_a))
+        bd = ((psi_b / j - kt, -psi_b / j), (phi_b / j - kw, -phi_b / j), (1.0 - e_a, 0.0))
+        if len(self.ad) < 4096:
+            self.ad[key], self.bd[key] = ad, bd
+        return ad, bd
+
+    def kappa_at(self, omega: float, torque: float, load_effort: float) -> float:
+        """Efficiency factor, continuous through zero speed.
+
+        ``kappa = (1/eta + eta)/2 + (1/eta - eta)/2 * w`` with
+        ``w = clip(sign(F) omega / omega_t, -1, 1)``: ``w = 1`` motoring (kappa = 1/eta),
+        ``w = -1`` back-driving (kappa = eta), a linear passage within the transmission's
+        ``transition_speed`` omega_t. ``sign(F)`` is that of the transmitted joint effort,
+        which does not depend on kappa (:meth:`power_direction`); F = 0 counts as motoring.
+        At standstill kappa is the mid value: static friction may help or hinder, and any
+        other choice puts a jump into the model at the first movement.
+        """
+        if self.eta == 1.0:
+            return 1.0
+        sign_f = (self.load_inertia / self.n) * (torque - self.b * omega) \
+            + load_effort * self.j_mt
+        w = omega / self.transmission.transition_speed
+        if sign_f < 0:
+            w = -w
+        elif sign_f == 0:
+            w = 1.0
+        w = 1.0 if w > 1.0 else (-1.0 if w < -1.0 else w)
+        mid, half = 0.5 * (1.0 / self.eta + self.eta), 0.5 * (1.0 / self.eta - self.eta)
+        return mid + half * w
 
     # ---- transmission direction
     def kappa(self, mode: int) -> float:
@@ -461,16 +529,17 @@ class DriveModel:
         return BACKDRIVING if sign_f * omega < 0 else MOTORING
 
     def motor_accel(self, omega: float, torque: float, load_effort: float,
-                    mode: int | None = None) -> float:
+                    mode: int | None = None, kappa: float | None = None) -> float:
         """Motor acceleration ``domega/dt`` [rad/s2] from the joint-side equation.
 
-        ``(J_mt + kappa m/N^2) domega = T - b omega - kappa f / N``; ``mode=None`` picks the
-        direction with :meth:`power_direction`.
+        ``(J_mt + kappa m/N^2) domega = T - b omega - kappa f / N``; kappa from ``kappa``,
+        else from ``mode``, else continuous from the state (:meth:`kappa_at`).
         """
-        if mode is None:
-            mode = self.power_direction(omega, torque, load_effort)
-        k = self.kappa(mode)
-        return (torque - self.b * omega - k * load_effort / self.n) / self.inertia(mode)
+        if kappa is None:
+            kappa = (self.kappa_at(omega, torque, load_effort) if mode is None
+                     else self.kappa(mode))
+        j = self.j_mt + kappa * self.load_inertia / self.n**2
+        return (torque - self.b * omega - kappa * load_effort / self.n) / j
 
     # ---- limits
     def torque_bounds(self, omega: float) -> tuple[float, float, bool, bool]:
@@ -574,9 +643,11 @@ class DriveModel:
         c = self.control(theta, omega, integrator, q_ref, dq_ref, ddq_ref)
         u = u_prev if self.tuning.delay_steps else c.u
         mode = self.power_direction(omega, torque, load_effort)
-        tau_l = self.kappa(mode) * load_effort / self.n
-        a1, a2 = self.ad[mode][1], self.ad[mode][2]
-        b1, b2 = self.bd[mode][1], self.bd[mode][2]
+        kappa = self.kappa_at(omega, torque, load_effort)
+        tau_l = kappa * load_effort / self.n
+        ad, bd = self.discrete(kappa)
+        a1, a2 = ad[1], ad[2]
+        b1, b2 = bd[1], bd[2]
         m = self.motor
         kt, r_kt = m.torque_constant, m.resistance / m.torque_constant
         w_free = a1[0] * theta + a1[1] * omega + a1[2] * torque + b1[1] * tau_l
@@ -590,8 +661,8 @@ class DriveModel:
             u, sat_v = u_hi, True
         elif u < u_lo:
             u, sat_v = u_lo, True
-        return SampleResult(u, c.integrator, c.u, mode, tau_l, c.saturated_torque, sat_v,
-                            c.saturated_speed)
+        return SampleResult(u, c.integrator, c.u, mode, tau_l, kappa, c.saturated_torque,
+                            sat_v, c.saturated_speed)
 
     def voltage(self, omega: float, torque: float, u: float) -> float:
         """Winding voltage ``R i + L di/dt + k_t omega`` [V] (di/dt from the current lag)."""
@@ -742,8 +813,9 @@ def drive_rhs(model: DriveModel, x, u: float, load_effort: float) -> tuple[float
     Returns
     -------
     tuple of 3 float
-        (dtheta/dt, domega/dt, dT/dt). The direction is taken from the instantaneous state
-        (the stepped drive holds it over a step).
+        (dtheta/dt, domega/dt, dT/dt). The efficiency factor is taken from the
+        instantaneous state (:meth:`DriveModel.kappa_at`; the stepped drive holds the value
+        of the sample over the step).
     """
     theta, omega, torque = x
     return (omega, model.motor_accel(omega, torque, load_effort),
@@ -800,7 +872,7 @@ class AxisDrive:
         gravity, as the effort at rest) so the drive starts in equilibrium.
         """
         m = self.model
-        hold = m.kappa(MOTORING) * load_effort / m.n
+        hold = m.kappa_at(0.0, 0.0, load_effort) * load_effort / m.n
         self.theta = m.n * float(q0)
         self.omega = 0.0
         self.torque = hold
@@ -833,14 +905,13 @@ class AxisDrive:
         smp = m.sample(th, w, tq, self.integrator, self.u_prev, q_ref, dq_ref, ddq_ref,
                        load_effort)
         self.integrator, self.u_prev = smp.integrator, smp.u_prev
-        u, tau_l, mode = smp.u, smp.tau_l, smp.mode
-        a0, a1, a2 = m.ad[mode]
-        b0, b1, b2 = m.bd[mode]
+        u, tau_l, mode, kappa = smp.u, smp.tau_l, smp.mode, smp.kappa
+        (a0, a1, a2), (b0, b1, b2) = m.discrete(kappa)
         th1 = a0[0] * th + a0[1] * w + a0[2] * tq + b0[0] * u + b0[1] * tau_l
         w1 = a1[0] * th + a1[1] * w + a1[2] * tq + b1[0] * u + b1[1] * tau_l
         tq1 = a2[0] * th + a2[1] * w + a2[2] * tq + b2[0] * u + b2[1] * tau_l
         self.theta, self.omega, self.torque = th1, w1, tq1
-        acc = (tq1 - m.b * w1 - tau_l) / m.inertia(mode)
+        acc = (tq1 - m.b * w1 - tau_l) / (m.j_mt + kappa * m.load_inertia / m.n**2)
         n = m.n
         ddq = acc / n
         kt = m.motor.torque_constant

@@ -48,6 +48,7 @@ from og5_fmi.kinematics import (
     check_wrist,
     forward_kinematics_3axis,
     leg_ik_c,
+    three_axis_fk_c,
     wrist_fk_c,
     wrist_ik_c,
 )
@@ -411,36 +412,22 @@ def inverse_dynamics(samples: TaskSamples, machine: Machine, f_tool=None,
 def task_from_joints(q, dq, ddq, machine: Machine, t=None) -> TaskSamples:
     """Task-space samples (p, v and derivatives) for joint-space motion, each (N, 5).
 
-    Forward kinematics in closed form; ``p_dot = J^-1 rho_dot`` and
-    ``p_ddot = J^-1 (rho_ddot - c)`` with ``c_i = -(p_dot_j^2 + p_dot_k^2 + s_dot_i^2) / s_i``
-    the velocity-product part of ``rho_ddot``; the wrist by :func:`wrist_fk_c`.
+    Closed-form forward kinematics with derivatives (:func:`three_axis_fk_c`,
+    :func:`wrist_fk_c`); raises if a pose cannot be closed or leaves the working mode.
     """
     q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))
     for name, a in (("q", q), ("dq", dq), ("ddq", ddq)):
         check_finite(name, a, t)
-    geo = machine.geometry
-    p = forward_kinematics_3axis(q[:, :3], geo, t)
-    L2 = geo.L**2
-    n = p.shape[0]
-    J = np.zeros((n, 3, 3))
-    s = np.empty((n, 3))
-    for i in range(3):
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s[:, i] = np.sqrt(L2 - p[:, j] ** 2 - p[:, k] ** 2)
-        J[:, i, i] = 1.0
-        J[:, i, j] = -p[:, j] / s[:, i]
-        J[:, i, k] = -p[:, k] / s[:, i]
-    dp = np.linalg.solve(J, dq[:, :3, None])[..., 0]
-    cvec = np.empty((n, 3))
-    for i in range(3):
-        j, k = (i + 1) % 3, (i + 2) % 3
-        ds = -(p[:, j] * dp[:, j] + p[:, k] * dp[:, k]) / s[:, i]
-        cvec[:, i] = -(dp[:, j] ** 2 + dp[:, k] ** 2 + ds**2) / s[:, i]
-    ddp = np.linalg.solve(J, (ddq[:, :3] - cvec)[..., None])[..., 0]
+    forward_kinematics_3axis(q[:, :3], machine.geometry, t)  # validity (reach, mode)
+    p, dp, ddp = three_axis_fk_c(tuple(q[:, i] for i in range(3)),
+                                 tuple(dq[:, i] for i in range(3)),
+                                 tuple(ddq[:, i] for i in range(3)), machine.geometry.L, NUMPY)
     v, dv, ddv = wrist_fk_c((q[:, 3], q[:, 4]), (dq[:, 3], dq[:, 4]), (ddq[:, 3], ddq[:, 4]),
                             NUMPY)
+    n = q.shape[0]
     tt = np.zeros(n) if t is None else np.asarray(t, dtype=float)
-    return TaskSamples(tt, p, dp, ddp, np.stack(v, 1), np.stack(dv, 1), np.stack(ddv, 1))
+    return TaskSamples(tt, np.stack(p, 1), np.stack(dp, 1), np.stack(ddp, 1), np.stack(v, 1),
+                       np.stack(dv, 1), np.stack(ddv, 1))
 
 
 def inverse_dynamics_joint(q, dq, ddq, machine: Machine, f_tool=None, t=None,

@@ -1,4 +1,5 @@
-"""Build the FMUs: ``Og5InverseDynamics`` and ``Og5Trajectory`` (pythonfmu).
+"""Build the FMUs: ``Og5InverseDynamics``, ``Og5Trajectory`` (pythonfmu) and
+``Og5InverseDynamicsNative`` (generated C, :mod:`og5_fmi.native`).
 
 pythonfmu writes a bare modelDescription (no units, no ``UnitDefinitions``, no output
 dependencies, no ``InitialUnknowns``); :func:`complete_model_description` adds them, with
@@ -6,7 +7,10 @@ the dependencies taken from the traced model (:func:`og5_fmi.codegen.dependencie
 ``fmpy validate`` passes. Parameter defaults come from ``models/orthoglide5.toml``. The
 FMUs carry the ``og5_fmi`` package and the generated straight-line model in
 ``resources/``, so they run where og5_fmi is not installed (the host provides Python of
-the same minor version with numpy).
+the same minor version with numpy). ``Og5InverseDynamics`` also carries the generated
+model compiled for the build machine (``resources/og5_model_<os>_<cpu>.so``), which its
+step calls through ctypes where the platform matches (pure Python elsewhere).
+:func:`complete_model_description` is the one modelDescription writer of all three FMUs.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import sys
 import tempfile
 import time
 import xml.etree.ElementTree as ET
@@ -22,11 +27,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 from og5_fmi import __version__, codegen, contract
+from og5_fmi.errors import Og5Error
 from og5_fmi.params import Machine, load_machine, models_dir
 from og5_fmi.report import atomic_write_bytes
 
 #: Names of the FMUs this module builds.
-FMU_NAMES = ("Og5InverseDynamics", "Og5Trajectory")
+FMU_NAMES = ("Og5InverseDynamics", "Og5Trajectory", "Og5InverseDynamicsNative")
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 FMU_SRC = PACKAGE_DIR.parents[1] / "fmu_src"
@@ -138,7 +144,7 @@ def _rewrite_fmu(path: Path, edit: Callable[[bytes], bytes]) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def _pythonfmu_build(script: Path, extra_files: dict[str, str], dest: Path) -> Path:
+def _pythonfmu_build(script: Path, extra_files: dict[str, str | bytes], dest: Path) -> Path:
     from pythonfmu.builder import FmuBuilder
 
     with tempfile.TemporaryDirectory(prefix="og5_fmu_") as tmp:
@@ -146,11 +152,24 @@ def _pythonfmu_build(script: Path, extra_files: dict[str, str], dest: Path) -> P
         pkg = tmp / "og5_fmi"
         shutil.copytree(PACKAGE_DIR, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
         files = [pkg]
-        for name, text in extra_files.items():
-            (tmp / name).write_text(text)
+        for name, data in extra_files.items():
+            if isinstance(data, bytes):
+                (tmp / name).write_bytes(data)
+            else:
+                (tmp / name).write_text(data)
             files.append(tmp / name)
-        out = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
-                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        # pythonfmu imports the script to find its class and leaves it in sys.modules
+        # (and its folder on sys.path): an FMU instantiated later in this process would
+        # then run that copy, which cannot import the FMU's resources (og5_generated,
+        # the compiled model) and falls back to the slow component path. Undo both.
+        path_before, modules_before = list(sys.path), set(sys.modules)
+        try:
+            out = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
+                                       canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        finally:
+            sys.path[:] = path_before
+            if script.stem not in modules_before:
+                sys.modules.pop(script.stem, None)
         target = dest / out.name
         atomic_write_bytes(target, Path(out).read_bytes())
     return target
@@ -163,10 +182,20 @@ def build_inverse_dynamics(dest: Path | None = None, machine: Machine | None = N
     defaults = contract.default_parameters(machine)
     defaults["_dr"] = list(machine.geometry.dr)
     tr = codegen.trace()
-    fmu = _pythonfmu_build(FMU_SRC / "og5_inverse_dynamics.py", {
+    files: dict[str, str | bytes] = {
         "og5_defaults.json": json.dumps(defaults, indent=1),
         "og5_generated.py": codegen.python_source(tr),
-    }, dest)
+    }
+    from og5_fmi import native
+
+    with tempfile.TemporaryDirectory(prefix="og5_lib_") as tmp:
+        try:
+            lib = native.build_model_library(Path(tmp), machine, tr)
+        except Og5Error:
+            lib = None  # no C compiler: the FMU steps in pure Python
+        if lib is not None:
+            files[lib.name] = lib.read_bytes()
+    fmu = _pythonfmu_build(FMU_SRC / "og5_inverse_dynamics.py", files, dest)
     units = {n: u for n, u, _ in contract.INPUTS + contract.OUTPUTS + contract.PARAMETERS}
     deps = codegen.dependencies(tr)
     _rewrite_fmu(fmu, lambda xml: complete_model_description(
@@ -193,10 +222,19 @@ def build_trajectory(dest: Path | None = None, machine: Machine | None = None) -
     return fmu
 
 
+def build_native(dest: Path | None = None, machine: Machine | None = None) -> Path:
+    """Build ``Og5InverseDynamicsNative.fmu`` into ``dest`` (default ``models/``)."""
+    from og5_fmi import native
+
+    return native.build_native(dest, machine)
+
+
 def build_all(dest: Path | None = None, machine_file: str | None = None) -> list[Path]:
-    """Build every FMU into ``dest`` (default ``models/``) and return their paths."""
+    """Build every FMU into ``dest`` (default ``models/``) and return their paths
+    (:data:`FMU_NAMES` order)."""
     machine = load_machine(machine_file)
-    return [build_inverse_dynamics(dest, machine), build_trajectory(dest, machine)]
+    return [build_inverse_dynamics(dest, machine), build_trajectory(dest, machine),
+            build_native(dest, machine)]
 
 
 def missing_fmus(dest: Path | None = None) -> list[str]:

@@ -160,6 +160,44 @@ def wrist_fk_c(theta, dtheta, ddtheta, ops):
     return v, dv, ddv
 
 
+def three_axis_fk_c(rho, drho, ddrho, L, ops):
+    """3-axis forward kinematics with derivatives over components (working mode).
+
+    ``p_i = (rho_i^2 + u) / (2 rho_i)`` with u the smaller root of
+    ``a u^2 + u / 2 + c = 0`` (module docstring); ``p_dot = J^-1 rho_dot`` with the columns
+    of ``J^-1`` as cross products of J's rows; ``p_ddot = J^-1 (rho_ddot - c)`` where
+    ``c_i = -(p_dot_j^2 + p_dot_k^2 + s_dot_i^2) / s_i`` is the velocity-product part of
+    ``rho_ddot_i``. Returns ``(p, p_dot, p_ddot)`` as 3-tuples. No validity checks.
+    """
+    r2 = (rho[0] * rho[0], rho[1] * rho[1], rho[2] * rho[2])
+    a = 0.25 / r2[0] + 0.25 / r2[1] + 0.25 / r2[2]
+    c = 0.25 * (r2[0] + r2[1] + r2[2]) - L * L
+    u = (-0.5 - ops.sqrt(0.25 - 4.0 * a * c)) / (2.0 * a)
+    p = tuple((r2[i] + u) / (2.0 * rho[i]) for i in range(3))
+    s = tuple(rho[i] - p[i] for i in range(3))
+    rows = []
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        row = [0.0, 0.0, 0.0]
+        row[i] = 1.0
+        row[j] = -p[j] / s[i]
+        row[k] = -p[k] / s[i]
+        rows.append(tuple(row))
+    c23, c31, c12 = cross(rows[1], rows[2]), cross(rows[2], rows[0]), cross(rows[0], rows[1])
+    inv_det = 1.0 / dot(rows[0], c23)
+    cols = (c23, c31, c12)
+    dp = tuple(inv_det * (cols[0][m] * drho[0] + cols[1][m] * drho[1] + cols[2][m] * drho[2])
+               for m in range(3))
+    rhs = []
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        ds = drho[i] - dp[i]
+        rhs.append(ddrho[i] + (dp[j] * dp[j] + dp[k] * dp[k] + ds * ds) / s[i])
+    ddp = tuple(inv_det * (cols[0][m] * rhs[0] + cols[1][m] * rhs[1] + cols[2][m] * rhs[2])
+                for m in range(3))
+    return p, dp, ddp
+
+
 def wrist_passive_c(theta1, theta2, ops):
     """Passive wrist angles theta_3 (e3 joint), theta_4 (e4 joint), theta_5 (v joint)."""
     c1, s1, c2, s2 = ops.cos(theta1), ops.sin(theta1), ops.cos(theta2), ops.sin(theta2)

@@ -1,0 +1,159 @@
+"""Monolithic reference of the closed loop: drives and mechanism as one ODE.
+
+The same five drives as :mod:`og5_fmi.cosim` (same :class:`~og5_fmi.drive.DriveModel`,
+same sampled controllers and held commands) and the same mechanism, but coupled exactly:
+between two samples the joint accelerations solve, for all axes at once,
+
+    [diag(J_mt N) + diag(kappa / N) M(q)] q_ddot = T - b N q_dot - diag(kappa / N) h(q, q_dot)
+
+(the drive equation ``J_mt N q_ddot + b N q_dot + kappa F / N = T`` of each axis with the
+mechanism's effort ``F = M q_ddot + h`` — no lumping, no delay), integrated with
+``scipy.integrate.solve_ivp``. The current-loop lag is integrated in closed form inside each
+interval (``T(t) = u + (T_k - u) exp(-(t - t_k) / tau_i)`` with the held command u), which
+removes the only fast time constant from the ODE. Used by the tests to prove the
+co-simulation's coupling scheme.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from og5_fmi import contract
+from og5_fmi.catalog import Catalog, Motor, load_catalog
+from og5_fmi.cosim import (
+    CHANNELS,
+    CosimResult,
+    _column_names,
+    _structured,
+    default_motors,
+    joint_reference,
+    make_drives,
+    task_row,
+)
+from og5_fmi.dynamics import PARAM_NAMES
+from og5_fmi.params import Machine
+
+_OUT = [n for n, _, _ in contract.OUTPUTS]
+_Q_IDX = [_OUT.index(n) for n in ("F_1", "F_2", "F_3", "T_1", "T_2")]
+_M_IDX = [_OUT.index(f"M_{i}{i}") for i in range(1, 6)]
+
+
+def _evaluator(machine: Machine):
+    """Float evaluator of the inverse model: (q, dq, ddq) -> all outputs."""
+    from og5_fmi.codegen import load_python_model
+
+    evaluate = load_python_model()
+    prm = contract.model_parameters(contract.default_parameters(machine))
+    prm_t = tuple(prm[n] for n in PARAM_NAMES)
+    L = machine.geometry.L
+
+    def model(q, dq, ddq, f_tool=(0.0, 0.0, 0.0)):
+        return evaluate(task_row(q, dq, ddq, L, f_tool), prm_t)
+
+    return model
+
+
+def run_monolithic(trajectory, machine: Machine, motors: Sequence[Motor] | None = None,
+                   dt: float = 1e-3, catalog: Catalog | None = None, tunings=None,
+                   screw=None, rtol: float = 1e-9, atol: float = 1e-12,
+                   f_tool: Sequence[float] = (0.0, 0.0, 0.0)) -> CosimResult:
+    """Integrate drives + mechanism as one ODE over ``trajectory``.
+
+    Parameters are those of :func:`og5_fmi.cosim.run_cosim` (the drives lump the same M_ii
+    at the start pose, so their controllers and feed-forward are identical); the result has
+    the same columns.
+    """
+    cat = catalog or load_catalog()
+    motors = tuple(motors) if motors is not None else default_motors(cat)
+    model = _evaluator(machine)
+    L = machine.geometry.L
+    n = int(math.floor(trajectory.duration / dt + 1e-9)) + 1
+    times = np.arange(n) * dt
+    s = trajectory.sample(t=times)
+    rows = np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv]).tolist()
+    q0, _, _ = joint_reference(rows[0], L)
+    zero = [0.0] * 5
+    y0 = model(q0, zero, zero, f_tool)
+    lumped = [y0[i] for i in _M_IDX]
+    static = [y0[i] for i in _Q_IDX]
+    drives = make_drives(motors, lumped, dt, cat, tunings, screw)
+    for i, d in enumerate(drives):
+        d.reset(q0[i], static[i])
+    dm = [d.model for d in drives]
+    N = np.array([m.n for m in dm])
+    jmtN = np.array([m.j_mt * m.n for m in dm])
+    b = np.array([m.b for m in dm])
+    tau = np.array([m.tau_i for m in dm])
+    theta = np.array([d.theta for d in drives])
+    omega = np.zeros(5)
+    torque = np.array([d.torque for d in drives])
+    integ = [d.integrator for d in drives]
+    u_prev = [d.u_prev for d in drives]
+    kappas = [m.kappa(0) for m in dm]
+
+    def effort_terms(q, dq):
+        """M(q) (5x5) and h(q, dq) from the float model (unit accelerations)."""
+        h = np.array(model(q, dq, zero, f_tool))[_Q_IDX]
+        M = np.empty((5, 5))
+        for k in range(5):
+            e = [0.0] * 5
+            e[k] = 1.0
+            M[:, k] = np.array(model(q, dq, e, f_tool))[_Q_IDX] - h
+        return M, h
+
+    def accel(th, w, T, kappa):
+        q, dq = (th / N).tolist(), (w / N).tolist()
+        M, h = effort_terms(q, dq)
+        A = np.diag(jmtN) + (kappa / N)[:, None] * M
+        rhs = T - b * w - kappa / N * h
+        ddq = np.linalg.solve(A, rhs)
+        return ddq, M @ ddq + h
+
+    cols = _column_names()
+    buf = np.zeros((n, len(cols)))
+    nc = len(CHANNELS)
+    t_start = _time.perf_counter()
+    kappa = np.array([m.kappa(0) for m in dm])
+    for k in range(n):
+        t = k * dt
+        q_ref, dq_ref, ddq_ref = joint_reference(rows[k], L)
+        ddq, F = accel(theta, omega, torque, kappa)
+        q, dq = theta / N, omega / N
+        u = np.empty(5)
+        row = buf[k]
+        row[0] = t
+        for i, m in enumerate(dm):
+            f_rem = F[i] - m.load_inertia * ddq[i]
+            smp = m.sample(theta[i], omega[i], torque[i], integ[i], u_prev[i], q_ref[i],
+                           dq_ref[i], ddq_ref[i], f_rem)
+            integ[i], u_prev[i], kappas[i] = smp.integrator, smp.u_prev, smp.kappa
+            u[i] = smp.u
+            base = 1 + i * nc
+            row[base:base + nc] = (q_ref[i], q[i], q_ref[i] - q[i], dq[i], ddq[i], omega[i],
+                                   torque[i], torque[i] / m.motor.torque_constant,
+                                   m.voltage(omega[i], torque[i], smp.u), F[i])
+        if k == n - 1:
+            break
+        kappa = np.array(kappas)  # held over the step, as the stepped drives do
+        T_k = torque.copy()
+
+        def rhs(tt, x, u=u, T_k=T_k, kappa=kappa, t=t):
+            T = u + (T_k - u) * np.exp(-(tt - t) / tau)
+            ddq, _ = accel(x[:5], x[5:], T, kappa)
+            return np.concatenate([x[5:], N * ddq])
+
+        sol = solve_ivp(rhs, (t, t + dt), np.concatenate([theta, omega]), method="DOP853",
+                        rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(f"monolithic reference: solve_ivp failed at t = {t}: "
+                               f"{sol.message}")
+        theta, omega = sol.y[:5, -1], sol.y[5:, -1]
+        torque = u + (T_k - u) * np.exp(-dt / tau)
+    wall = _time.perf_counter() - t_start
+    return CosimResult(_structured(buf, cols), tuple(m.name for m in motors), dt, "monolithic",
+                       tuple(lumped), wall, "monolithic")

@@ -1,0 +1,231 @@
+/* A minimal FMI 2.0 co-simulation importer without Python (og5-fmi tests and benchmarks).
+ *
+ * It dlopens an FMU binary, instantiates it, sets parameters, then for every row of an
+ * input CSV calls fmi2SetReal (inputs), fmi2DoStep and fmi2GetReal (outputs), and writes
+ * the outputs as CSV. Non-OK statuses and log messages go to stdout, one per line:
+ *   LOG\t<status>\t<category>\t<message>
+ *   STATUS\t<row>\t<time>\t<function>\t<status>
+ *   MAPS\t<line of /proc/self/maps naming python>   (expected: none)
+ *   BENCH\t<ns per step>\t<steps>
+ *
+ * Usage: host SO GUID IN.csv OUT.csv OUT_VR_FIRST OUT_VR_COUNT [-p VR=VALUE]... [-b REPEATS]
+ * IN.csv: first line "time,<vr>,<vr>,...", then one row per step: time and values. The
+ * step size is the time to the next row (the last row repeats the previous step).
+ * OUT.csv: "time,status,<vr>,..." with the outputs read after each step.
+ */
+#define _XOPEN_SOURCE 700 /* realpath, getline, clock_gettime */
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+
+static const char *status_name(fmi2Status s)
+{
+    static const char *names[] = {"OK", "Warning", "Discard", "Error", "Fatal", "Pending"};
+    return s >= 0 && s <= 5 ? names[s] : "?";
+}
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    (void)env;
+    (void)instance;
+    char text[4096];
+    va_list ap;
+    va_start(ap, message);
+    vsnprintf(text, sizeof text, message, ap);
+    va_end(ap);
+    printf("LOG\t%s\t%s\t%s\n", status_name(status), category ? category : "", text);
+}
+
+static void *sym(void *lib, const char *name)
+{
+    void *f = dlsym(lib, name);
+    if (!f) {
+        fprintf(stderr, "missing symbol %s\n", name);
+        exit(2);
+    }
+    return f;
+}
+
+static int read_csv(const char *path, int *ncol, fmi2ValueReference **vrs, double **data)
+{
+    FILE *fh = fopen(path, "r");
+    if (!fh)
+        return -1;
+    char *line = NULL;
+    size_t cap = 0;
+    int rows = 0, cols = 0;
+    size_t alloc = 0;
+    *data = NULL;
+    if (getline(&line, &cap, fh) > 0) { /* header: time,<vr>,... */
+        *vrs = malloc(sizeof **vrs * (strlen(line) + 1));
+        char *tok = strtok(line, ",\n");
+        while ((tok = strtok(NULL, ",\n")))
+            (*vrs)[cols++] = (fmi2ValueReference)strtoul(tok, NULL, 10);
+    }
+    while (getline(&line, &cap, fh) > 0) {
+        if ((size_t)(rows + 1) * (cols + 1) > alloc) {
+            alloc = 2 * alloc + (cols + 1) * 64;
+            *data = realloc(*data, alloc * sizeof **data);
+        }
+        char *p = line;
+        for (int k = 0; k <= cols; ++k) {
+            (*data)[rows * (cols + 1) + k] = strtod(p, &p); /* reads nan and inf too */
+            if (*p == ',')
+                ++p;
+        }
+        ++rows;
+    }
+    free(line);
+    fclose(fh);
+    *ncol = cols;
+    return rows;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 7) {
+        fprintf(stderr, "usage: %s SO GUID IN.csv OUT.csv OUT_VR_FIRST OUT_VR_COUNT "
+                        "[-p VR=VALUE]... [-b REPEATS]\n", argv[0]);
+        return 2;
+    }
+    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "dlopen: %s\n", dlerror());
+        return 2;
+    }
+    fmi2InstantiateTYPE *instantiate = sym(lib, "fmi2Instantiate");
+    fmi2FreeInstanceTYPE *free_instance = sym(lib, "fmi2FreeInstance");
+    fmi2SetupExperimentTYPE *setup = sym(lib, "fmi2SetupExperiment");
+    fmi2EnterInitializationModeTYPE *enter_init = sym(lib, "fmi2EnterInitializationMode");
+    fmi2ExitInitializationModeTYPE *exit_init = sym(lib, "fmi2ExitInitializationMode");
+    fmi2TerminateTYPE *terminate = sym(lib, "fmi2Terminate");
+    fmi2SetRealTYPE *set_real = sym(lib, "fmi2SetReal");
+    fmi2GetRealTYPE *get_real = sym(lib, "fmi2GetReal");
+    fmi2DoStepTYPE *do_step = sym(lib, "fmi2DoStep");
+
+    unsigned out0 = (unsigned)strtoul(argv[5], NULL, 10);
+    int nout = atoi(argv[6]);
+    int repeats = 0;
+    /* resources: <fmu>/binaries/<platform>/<id>.so -> file://<fmu>/resources */
+    char so_path[4096], resources[4200];
+    if (!realpath(argv[1], so_path)) {
+        fprintf(stderr, "cannot resolve %s\n", argv[1]);
+        return 2;
+    }
+    for (int up = 0; up < 3; ++up) {
+        char *slash = strrchr(so_path, '/');
+        if (slash)
+            *slash = '\0';
+    }
+    snprintf(resources, sizeof resources, "file://%s/resources", so_path);
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = instantiate("host", fmi2CoSimulation, argv[2], resources, &cb,
+                                  fmi2False, fmi2True);
+    if (!c) {
+        printf("STATUS\t-1\t0\tfmi2Instantiate\tError\n");
+        return 1;
+    }
+    int rc = 0;
+    fmi2Status s = setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+    s = s > fmi2Warning ? s : enter_init(c);
+    for (int a = 7; a + 1 < argc; a += 2) {
+        if (strcmp(argv[a], "-p") == 0) {
+            fmi2ValueReference vr = (fmi2ValueReference)strtoul(argv[a + 1], NULL, 10);
+            double val = strtod(strchr(argv[a + 1], '=') + 1, NULL);
+            fmi2Status sp = set_real(c, &vr, 1, &val);
+            s = sp > s ? sp : s;
+        } else if (strcmp(argv[a], "-b") == 0) {
+            repeats = atoi(argv[a + 1]);
+        }
+    }
+    if (s <= fmi2Warning)
+        s = exit_init(c);
+    if (s > fmi2Warning) {
+        printf("STATUS\t-1\t0\tfmi2ExitInitializationMode\t%s\n", status_name(s));
+        free_instance(c);
+        return 1;
+    }
+
+    int nin = 0;
+    fmi2ValueReference *in_vrs = NULL;
+    double *data = NULL;
+    int rows = read_csv(argv[3], &nin, &in_vrs, &data);
+    if (rows < 0) {
+        fprintf(stderr, "cannot read %s\n", argv[3]);
+        return 2;
+    }
+    fmi2ValueReference *out_vrs = malloc(sizeof *out_vrs * nout);
+    double *y = malloc(sizeof *y * nout);
+    for (int k = 0; k < nout; ++k)
+        out_vrs[k] = out0 + (unsigned)k;
+    FILE *out = fopen(argv[4], "w");
+    fprintf(out, "time,status");
+    for (int k = 0; k < nout; ++k)
+        fprintf(out, ",%u", out_vrs[k]);
+    fprintf(out, "\n");
+    double h = 1e-3;
+    for (int r = 0; r < rows; ++r) {
+        const double *row = data + r * (nin + 1);
+        double t = row[0];
+        if (r + 1 < rows)
+            h = data[(r + 1) * (nin + 1)] - t;
+        fmi2Status st = set_real(c, in_vrs, nin, row + 1);
+        if (st != fmi2OK)
+            printf("STATUS\t%d\t%.9g\tfmi2SetReal\t%s\n", r, t, status_name(st));
+        st = do_step(c, t, h, fmi2True);
+        if (st != fmi2OK)
+            printf("STATUS\t%d\t%.9g\tfmi2DoStep\t%s\n", r, t, status_name(st));
+        fmi2Status sg = get_real(c, out_vrs, nout, y);
+        if (sg != fmi2OK)
+            printf("STATUS\t%d\t%.9g\tfmi2GetReal\t%s\n", r, t, status_name(sg));
+        fprintf(out, "%.17g,%d", t, (int)st);
+        for (int k = 0; k < nout; ++k)
+            fprintf(out, ",%.17g", y[k]);
+        fprintf(out, "\n");
+        if (st > fmi2Warning && st != fmi2Error)
+            rc = 1; /* Error is reported per row and the run continues, as a tool might */
+    }
+    fclose(out);
+
+    if (repeats > 0 && rows > 0) { /* timing: the per-step calls only, no file output */
+        struct timespec t0, t1;
+        double sink = 0.0;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        for (int n = 0; n < repeats; ++n) {
+            for (int r = 0; r < rows; ++r) {
+                const double *row = data + r * (nin + 1);
+                set_real(c, in_vrs, nin, row + 1);
+                do_step(c, row[0], h, fmi2True);
+                get_real(c, out_vrs, nout, y);
+                sink += y[0];
+            }
+        }
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        double ns = (t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec);
+        printf("BENCH\t%.1f\t%ld\t%g\n", ns / ((double)repeats * rows), (long)repeats * rows,
+               sink);
+    }
+
+    terminate(c);
+    free_instance(c);
+    FILE *maps = fopen("/proc/self/maps", "r");
+    if (maps) {
+        char line[1024];
+        while (fgets(line, sizeof line, maps))
+            if (strstr(line, "python") || strstr(line, "Python"))
+                printf("MAPS\t%s", line);
+        fclose(maps);
+    }
+    free(in_vrs);
+    free(data);
+    free(out_vrs);
+    free(y);
+    dlclose(lib);
+    return rc;
+}

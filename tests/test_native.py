@@ -1,0 +1,593 @@
+"""The native FMU Og5InverseDynamicsNative: generated C equals og5_fmi, runs without Python."""
+
+import ctypes
+import math
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+
+from og5_fmi import codegen, contract, fmubuild, native
+from og5_fmi.dynamics import inverse_dynamics
+from og5_fmi.fmu import FmuCallError, FmuInstance
+from og5_fmi.trajectory import PAPER_CASES, SMOOTH, MotionLaw, Trajectory, paper_case
+
+INPUTS = [n for n, _, _ in contract.INPUTS]
+OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
+PARAMS = [n for n, _, _ in contract.PARAMETERS]
+HOST_SRC = Path(__file__).parent / "c_host" / "host.c"
+RTOL = 1e-12
+
+
+@pytest.fixture(scope="session")
+def built(tmp_path_factory, machine):
+    """The native and the pythonfmu FMU, the ctypes model library, the compiled C host."""
+    dest = tmp_path_factory.mktemp("native")
+    fmu = native.build_native(dest, machine)
+    py_fmu = fmubuild.build_inverse_dynamics(dest, machine)
+    lib = native.build_model_library(dest, machine)
+    unzip = dest / "unzipped"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(unzip)
+    host = dest / "host"
+    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
+                    f"-I{unzip / 'sources'}", "-o", str(host), str(HOST_SRC), "-ldl"],
+                   check=True)
+    so = unzip / "binaries" / native.platform_tag() / f"{native.MODEL_IDENTIFIER}.so"
+    return {"fmu": fmu, "py_fmu": py_fmu, "lib": lib, "host": host, "so": so,
+            "guid": ET.parse(unzip / "modelDescription.xml").getroot().get("guid"),
+            "dir": dest}
+
+
+@pytest.fixture(scope="session")
+def clib(built):
+    lib = ctypes.CDLL(str(built["lib"]))
+    for fn in (lib.og5_input_problem, lib.og5_parameter_problem):
+        fn.restype = ctypes.c_int
+    lib.og5_input_problem.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_char_p,
+                                      ctypes.c_size_t]
+    lib.og5_parameter_problem.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t]
+    return lib
+
+
+@pytest.fixture(scope="session")
+def defaults(machine):
+    return contract.default_parameters(machine)
+
+
+def motion_rows(s, f_tool=None):
+    ft = np.zeros((len(s), 3)) if f_tool is None else f_tool
+    return np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv, ft])
+
+
+def reference_rows(res):
+    j = res.joints
+    cols = [j.q[:, :3], j.dq[:, :3], j.ddq[:, :3], j.q[:, 3:], j.dq[:, 3:], j.ddq[:, 3:], res.Q,
+            res.E_kin[:, None], res.E_pot[:, None], res.P_mech[:, None], res.M_diag]
+    return np.hstack(cols)
+
+
+def assert_close(got, ref, rtol=RTOL):
+    scale = np.maximum(np.abs(ref).max(axis=0), 1.0)
+    err = np.abs(got - ref).max(axis=0) / scale
+    worst = int(np.argmax(err))
+    assert err.max() <= rtol, f"{OUTPUTS[worst]}: relative error {err.max():.3g}"
+
+
+def run_fmpy(path, rows, dt=1e-3):
+    with FmuInstance(path) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        out = []
+        for row in rows:
+            inst.set_real(ins, list(row))
+            inst.do_step(dt)
+            out.append(inst.get_real(outs))
+    return np.array(out)
+
+
+def run_host(built, rows, tmp_path, dt=1e-3, params=None, bench=0):
+    """Run the C host over ``rows``; returns (outputs, statuses, stdout lines)."""
+    inp, outp = tmp_path / "in.csv", tmp_path / "out.csv"
+    t = np.arange(len(rows)) * dt
+    with open(inp, "w") as fh:
+        fh.write("time," + ",".join(str(k) for k in range(len(INPUTS))) + "\n")
+        for ti, row in zip(t, rows, strict=True):
+            fh.write(",".join(repr(float(x)) for x in (ti, *row)) + "\n")
+    cmd = [str(built["host"]), str(built["so"]), built["guid"], str(inp), str(outp),
+           str(len(INPUTS)), str(len(OUTPUTS))]
+    for name, val in (params or {}).items():
+        cmd += ["-p", f"{len(INPUTS) + len(OUTPUTS) + PARAMS.index(name)}={val!r}"]
+    if bench:
+        cmd += ["-b", str(bench)]
+    res = subprocess.run(cmd, capture_output=True, text=True, env={"PATH": "/usr/bin:/bin"})
+    lines = res.stdout.splitlines()
+    if res.returncode != 0:
+        return None, None, lines
+    data = np.loadtxt(outp, delimiter=",", skiprows=1, ndmin=2)
+    return data[:, 2:], data[:, 1].astype(int), lines
+
+
+def random_trajectories():
+    rng = np.random.default_rng(23)
+    out = []
+    for kind in ("traj1", "traj2", "traj2"):
+        out.append(Trajectory(kind, radius=float(rng.uniform(0.05, 0.2)),
+                              speed=float(rng.uniform(0.3, 1.2)),
+                              phi=float(rng.uniform(-3, 3)), gamma=float(rng.uniform(0, 0.8)),
+                              centre=tuple(rng.uniform(-0.1, 0.0, 3)),
+                              law=MotionLaw("smooth", accel=8.0, jerk=300.0)))
+    return out
+
+
+CASES = [paper_case(c, law=SMOOTH) for c in PAPER_CASES] + random_trajectories()
+CASE_IDS = [f"paper-{c}" for c in PAPER_CASES] + ["random-1", "random-2", "random-3"]
+
+
+# ------------------------------------------------------------------ generated C
+
+
+def test_c_source_is_deterministic_and_free_of_pow():
+    tr = codegen.trace()
+    src = codegen.c_source(tr)
+    assert src == codegen.c_source(tr)
+    assert "pow(" not in src and "void og5_evaluate(" in src
+    assert "sign" not in src.replace("signbit", "")  # printed as comparisons
+    assert codegen.c_header(tr) == codegen.c_header(tr)
+
+
+def test_c_printer_powers_and_sign_against_sympy(tmp_path):
+    """The custom printer's rewrites, compiled and compared with sympy on numbers."""
+    import sympy as sp
+
+    x, y, z = sp.symbols("x y z", real=True)
+    exprs = [x / y**2, x * y**-3, (x + y)**3 / (x - y)**2, x**sp.Rational(-1, 2) * z,
+             z / (x + y)**sp.Rational(3, 2), (x * y)**sp.Rational(-3, 2), sp.sign(x - z) * y,
+             -x**2, 1 / (2 * x**2 + y)**sp.Rational(1, 2), x**4 - y**-1]
+    pr = codegen._c_printer()
+    body = "\n".join(f"    r[{k}] = {pr.doprint(e)};" for k, e in enumerate(exprs))
+    assert "pow(" not in body
+    assert "x/(y*y)" in pr.doprint(x / y**2)
+    (tmp_path / "e.c").write_text(
+        "#include <math.h>\nvoid f(double x, double y, double z, double *r) {\n"
+        + body + "\n}\n")
+    subprocess.run(["gcc", "-O2", "-fPIC", "-shared", "-o", str(tmp_path / "e.so"),
+                    str(tmp_path / "e.c"), "-lm"], check=True)
+    f = ctypes.CDLL(str(tmp_path / "e.so")).f
+    f.argtypes = [ctypes.c_double] * 3 + [ctypes.c_void_p]
+    r = (ctypes.c_double * len(exprs))()
+    for xv, yv, zv in ((1.7, 0.6, -0.3), (0.2, 2.5, 0.9)):
+        f(xv, yv, zv, r)
+        ref = [float(e.subs({x: xv, y: yv, z: zv})) for e in exprs]
+        assert np.allclose(list(r), ref, rtol=1e-14, atol=0), (list(r), ref)
+
+
+def test_generated_c_equals_generated_python(built, defaults):
+    lib = ctypes.CDLL(str(built["lib"]))
+    lib.og5_evaluate_batch.argtypes = [ctypes.c_size_t] + [ctypes.c_void_p] * 3
+    s = paper_case("traj2-gamma45", law=SMOOTH).sample(n=50)
+    rows = np.ascontiguousarray(motion_rows(s, np.tile([3.0, 1.0, -2.0], (50, 1))))
+    prm_map = contract.model_parameters(defaults)
+    from og5_fmi.dynamics import PARAM_NAMES
+
+    prm = np.array([prm_map[n] for n in PARAM_NAMES])
+    y = np.zeros((len(rows), len(OUTPUTS)))
+    lib.og5_evaluate_batch(len(rows), rows.ctypes.data, prm.ctypes.data, y.ctypes.data)
+    evaluate = codegen.load_python_model()
+    ref = np.array([evaluate(tuple(r), tuple(prm)) for r in rows])
+    assert_close(y, ref, rtol=1e-13)
+
+
+# ------------------------------------------------------------------ standard
+
+
+def test_fmpy_validate_reports_no_problems(built):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(built["fmu"])) == []
+
+
+def _variables(path):
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    svs = root.find("ModelVariables").findall("ScalarVariable")
+    rows = []
+    for sv in svs:
+        real = sv.find("Real")
+        start = real.get("start")
+        rows.append((sv.get("name"), sv.get("valueReference"), sv.get("causality"),
+                     sv.get("variability"), sv.get("description"), real.get("unit"),
+                     None if start is None else float(start)))
+    structure = ET.tostring(root.find("ModelStructure"))
+    units = ET.tostring(root.find("UnitDefinitions"))
+    return root, rows, structure, units
+
+
+def test_model_description_equals_the_pythonfmu_one(built):
+    root, rows, structure, units = _variables(built["fmu"])
+    _, py_rows, py_structure, py_units = _variables(built["py_fmu"])
+    # pythonfmu prints start values with 16 significant digits; the native FMU exactly
+    assert [r[:-1] for r in rows] == [r[:-1] for r in py_rows]
+    for r, p in zip(rows, py_rows, strict=True):
+        assert (r[-1] is None and p[-1] is None) or math.isclose(r[-1], p[-1], rel_tol=1e-15)
+    assert structure == py_structure and units == py_units
+    cs = root.find("CoSimulation")
+    assert cs.get("modelIdentifier") == "Og5InverseDynamicsNative"
+    assert cs.get("needsExecutionTool") == "false"
+    assert cs.get("canGetAndSetFMUstate") == "true" == cs.get("canSerializeFMUstate")
+    assert root.find("DefaultExperiment").get("stepSize") == "0.001"
+    with zipfile.ZipFile(built["fmu"]) as z:
+        names = set(z.namelist())
+    assert {f"sources/{f.get('name')}" for f in cs.find("SourceFiles")} <= names
+    assert "sources/fmi2Functions.h" in names
+
+
+def test_sources_are_deterministic(machine):
+    assert native.generated_sources(machine) == native.generated_sources(machine)
+    # and across processes (sympy's cse must not depend on hash randomisation)
+    code = ("import hashlib; from og5_fmi import native; s = native.generated_sources(); "
+            "print(hashlib.sha256(repr(sorted(s.items())).encode()).hexdigest())")
+    digests = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              env=dict(os.environ, PYTHONHASHSEED=seed), check=True).stdout
+               for seed in ("1", "2")}
+    assert len(digests) == 1
+
+
+# ------------------------------------------------------------------ exactness
+
+
+@pytest.mark.parametrize("traj", CASES, ids=CASE_IDS)
+def test_native_matches_og5_fmi_through_fmpy_and_c_host(built, machine, traj, tmp_path):
+    s = traj.sample(dt=4e-3)
+    f_tool = np.tile([5.0, -8.0, 12.0], (len(s), 1))
+    ref = reference_rows(inverse_dynamics(s, machine, f_tool=f_tool))
+    rows = motion_rows(s, f_tool)
+    assert_close(run_fmpy(built["fmu"], rows), ref)
+    got, status, lines = run_host(built, rows, tmp_path)
+    assert got is not None, lines
+    assert (status == 0).all() and not [ln for ln in lines if ln.startswith("LOG")], lines
+    assert_close(got, ref)
+
+
+def test_simulate_fmu_matches_og5_fmi(built, machine):
+    from fmpy import simulate_fmu
+
+    dt = 1e-3
+    s = paper_case("traj2-gamma45", law=SMOOTH).sample(dt=dt)
+    rows = motion_rows(s)
+    sig = np.zeros(len(s), dtype=[("time", float)] + [(n, float) for n in INPUTS])
+    sig["time"] = s.t
+    for k, n in enumerate(INPUTS):
+        sig[n] = rows[:, k]
+    res = simulate_fmu(str(built["fmu"]), start_time=0.0, stop_time=float(s.t[-1]),
+                       step_size=dt, output_interval=dt, input=sig, output=OUTPUTS)
+    got = np.column_stack([res[n] for n in OUTPUTS])
+    ref = reference_rows(inverse_dynamics(s, machine))
+    # fmpy records the outputs after doStep(t, h) at t + h (see tests/test_fmu.py)
+    assert_close(got[1:], ref[:-1])
+
+
+def test_friction_is_in_the_native_model(built, machine):
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=9)
+    rows = motion_rows(s)
+    fric = {"b_visc_1": 30.0, "f_coul_2": 12.0, "b_visc_4": 0.4, "f_coul_5": 0.7}
+    m2 = machine.with_friction(**_friction_fields(machine, fric))
+    ref = reference_rows(inverse_dynamics(s, m2))
+    with FmuInstance(built["fmu"], start_values=fric) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        got = []
+        for row in rows:
+            inst.set_real(ins, list(row))
+            inst.do_step(1e-3)
+            got.append(inst.get_real(outs))
+    assert_close(np.array(got), ref)
+
+
+def _friction_fields(machine, fric):
+    fr = machine.friction
+    visc, coul = list(fr.b_visc), list(fr.f_coul)
+    for name, val in fric.items():
+        kind, i = name.rsplit("_", 1)
+        (visc if kind == "b_visc" else coul)[int(i) - 1] = val
+    return {"b_visc": tuple(visc), "f_coul": tuple(coul)}
+
+
+def test_get_real_with_bad_inputs_warns_once_and_keeps_outputs(built):
+    row = bad_row("nan")
+    with FmuInstance(built["fmu"]) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        inst.set_real(ins, valid_row())
+        good = inst.get_real(outs)
+        inst.set_real(ins, row)
+        for _ in range(3):
+            assert inst.get_real(outs) == good
+        assert [r.status for r in inst.log] == ["Warning"], inst.log
+        assert "ddp_y = nan" in inst.log[0].message
+
+
+def test_c_host_process_has_no_libpython(built, tmp_path):
+    rows = motion_rows(paper_case("traj1-phi45", law=SMOOTH).sample(n=3))
+    got, _, lines = run_host(built, rows, tmp_path)
+    assert got is not None, lines
+    assert not [ln for ln in lines if ln.startswith("MAPS")], lines
+    for binary in (built["host"], built["so"]):
+        ldd = subprocess.run(["ldd", str(binary)], capture_output=True, text=True).stdout
+        assert "python" not in ldd.lower(), ldd
+    nm = subprocess.run(["nm", "-D", "--undefined-only", str(built["so"])],
+                        capture_output=True, text=True).stdout
+    assert "Py" not in nm, nm
+
+
+# ------------------------------------------------------------------ bad input
+
+
+def valid_row():
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=3)
+    return list(motion_rows(s)[1])
+
+
+def tilted(deg_y, deg_x=0.0):
+    from og5_fmi.kinematics import forward_kinematics_wrist
+
+    v, _, _ = forward_kinematics_wrist(np.radians([[deg_y, deg_x]]))
+    return list(v[0])
+
+
+BAD = {
+    "unreachable": ({"p_y": 0.7, "p_z": 0.5}, ["p_y", "p_z", "out of reach"]),
+    "stroke": ({"p_x": -0.735, "p_y": 0.2, "p_z": 0.2}, ["rho_1", "-0.01", "stroke"]),
+    "singular e1": ({"v_x": 1.0, "v_y": 0.0, "v_z": 0.0}, ["v_y", "v_z", "singular"]),
+    "singular e2": ({"v_x": 0.0, "v_y": 1.0, "v_z": 0.0}, ["v_x", "v_z", "singular"]),
+    "range 1": (dict(zip(("v_x", "v_y", "v_z"), tilted(80.0), strict=True)),
+                ["theta_1", "80", "range"]),
+    "range 2": (dict(zip(("v_x", "v_y", "v_z"), tilted(10.0, 78.0), strict=True)),
+                ["theta_2", "78", "range"]),
+    "not unit": ({"v_z": -1.01, "v_x": 0.0, "v_y": 0.0}, ["|v|", "1.01"]),
+    "nan": ({"ddp_y": math.nan}, ["ddp_y", "nan"]),
+    "inf": ({"dv_x": math.inf}, ["dv_x", "inf"]),
+    "-inf": ({"p_z": -math.inf}, ["p_z", "-inf"]),
+    "nan tool force": ({"f_tool_z": math.nan}, ["f_tool_z", "nan"]),
+}
+
+
+def bad_row(case):
+    row = valid_row()
+    for name, val in BAD[case][0].items():
+        row[INPUTS.index(name)] = val
+    return row
+
+
+def python_message(row, defaults, t):
+    prm = contract.model_parameters(defaults)
+    prm.update(rho_min=defaults["rho_min"], rho_max=defaults["rho_max"],
+               wrist_range=defaults["wrist_range"])
+    return f"t = {t:.9g} s: {contract.input_problem(row, prm)}"
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_input_errors_and_logs_in_fmpy(built, defaults, case):
+    row = bad_row(case)
+    with FmuInstance(built["fmu"]) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        inst.set_real(ins, valid_row())
+        inst.do_step(1e-3)
+        good = inst.get_real(outs)
+        inst.set_real(ins, row)
+        with pytest.raises(FmuCallError) as err:
+            inst.do_step(1e-3)
+        assert err.value.status == "Error" and err.value.call == "fmi2DoStep"
+        rec = err.value.log[-1]
+        assert rec.status == "Error" and rec.category == "logStatusError"
+        for w in BAD[case][1]:
+            assert w in rec.message, (w, rec.message)
+        assert rec.message == python_message(row, defaults, 0.001)
+        n_log = len(inst.log)
+        after = inst.get_real(outs)  # last valid values (fmi2Warning, logged once already)
+        assert after == good and all(math.isfinite(x) for x in after)
+        assert len(inst.log) == n_log
+        inst.set_real(ins, valid_row())  # the instance goes on with valid inputs
+        inst.do_step(1e-3)
+        assert inst.get_real(outs) == good
+
+
+def test_bad_input_errors_and_logs_in_c_host(built, defaults, tmp_path):
+    cases = list(BAD)
+    rows = [valid_row()]
+    for case in cases:
+        rows += [bad_row(case), valid_row()]
+    got, status, lines = run_host(built, np.array(rows), tmp_path)
+    assert got is not None, lines
+    logs = [ln.split("\t") for ln in lines if ln.startswith("LOG")]
+    steps = [ln.split("\t") for ln in lines if ln.startswith("STATUS")
+             and "fmi2DoStep" in ln]
+    assert len(steps) == len(cases) and all(s[4] == "Error" for s in steps), lines
+    errors = [entry for entry in logs if entry[1] == "Error"]
+    assert len(errors) == len(cases) == len(logs), lines  # one line per bad step
+    gets = [ln.split("\t") for ln in lines if ln.startswith("STATUS") and "fmi2GetReal" in ln]
+    assert len(gets) == len(cases) and all(g[4] == "Warning" for g in gets), lines
+    for k in range(len(cases)):
+        r = 2 * k + 1
+        assert status[r] == 3 and status[r + 1] == 0
+        assert errors[k][2] == "logStatusError"
+        assert errors[k][3] == python_message(rows[r], defaults, r * 1e-3), errors[k]
+        assert (got[r] == got[0]).all()  # last valid values, never NaN
+    assert np.isfinite(got).all()
+
+
+def test_c_input_checks_agree_with_python(clib, defaults):
+    """Random inputs around every boundary: same verdict and the same message."""
+    rng = np.random.default_rng(5)
+    fp = np.array([defaults[n] for n in PARAMS])
+    prm = contract.model_parameters(defaults)
+    prm.update(rho_min=defaults["rho_min"], rho_max=defaults["rho_max"],
+               wrist_range=defaults["wrist_range"])
+    msg = ctypes.create_string_buffer(1024)
+    base = np.array(valid_row())
+    n_bad = 0
+    for _ in range(3000):
+        u = base.copy()
+        u[0:3] = rng.uniform(-0.8, 0.5, 3)
+        v = rng.normal(size=3)
+        v[2] = -abs(v[2]) * rng.uniform(0.0, 3.0)
+        u[9:12] = v / np.linalg.norm(v) * (1 + rng.choice([0, 0, 2e-6, -5e-7]))
+        u[12:] = rng.normal(size=9)
+        ref = contract.input_problem(list(u), prm)
+        bad = clib.og5_input_problem(u.ctypes.data, fp.ctypes.data, msg, len(msg))
+        assert bool(bad) == (ref is not None), (u.tolist(), ref)
+        if bad:
+            n_bad += 1
+            assert msg.value.decode() == ref
+    assert 500 < n_bad < 2900  # both verdicts are exercised
+
+
+PARAM_CASES = [
+    {"m_bar": -1.0}, {"L": 0.0}, {"L": math.nan}, {"tool_length": math.inf},
+    {"rho_max": -0.3}, {"wrist_range": 2.0}, {"f_coul_3": -0.5}, {"distal_m": -2.0},
+    {"terminal_I_xx": 1.0}, {"proximal_1_I_yy": -1e-3}, {"distal_I_xy": 5.0},
+]
+
+
+@pytest.mark.parametrize("change", PARAM_CASES, ids=lambda c: ",".join(c))
+def test_c_parameter_checks_agree_with_python(clib, defaults, change):
+    values = dict(defaults, **change)
+    ref = contract.parameter_problem(values)
+    fp = np.array([values[n] for n in PARAMS])
+    msg = ctypes.create_string_buffer(1024)
+    assert clib.og5_parameter_problem(fp.ctypes.data, msg, len(msg)) == 1
+    got = msg.value.decode()
+    assert ref is not None
+    if "principal moments" in ref:  # eigenvalues: closed form vs LAPACK, last digits
+        assert got.split("(")[0] == ref.split("(")[0]
+        num = [float(x) for x in got.split("[")[1].split("]")[0].split(",")]
+        num_ref = [float(x) for x in ref.split("[")[1].split("]")[0].split(",")]
+        assert np.allclose(num, num_ref, rtol=1e-9, atol=1e-15)
+    else:
+        assert got == ref
+
+
+def test_default_parameters_pass_the_c_checks(clib, defaults):
+    fp = np.array([defaults[n] for n in PARAMS])
+    msg = ctypes.create_string_buffer(1024)
+    assert clib.og5_parameter_problem(fp.ctypes.data, msg, len(msg)) == 0, msg.value
+
+
+def test_invalid_parameter_fails_initialization(built, tmp_path):
+    with pytest.raises(FmuCallError) as err:
+        FmuInstance(built["fmu"], start_values={"m_bar": -1.0})
+    assert err.value.call == "fmi2ExitInitializationMode" and err.value.status == "Error"
+    assert "parameter m_bar = -1.0 must be >= 0" in str(err.value)
+    with pytest.raises(FmuCallError, match="terminal_I"):
+        FmuInstance(built["fmu"], start_values={"terminal_I_xx": 1.0})
+    rows = np.array([valid_row()])
+    got, _, lines = run_host(built, rows, tmp_path, params={"L": -1.0})
+    assert got is None
+    assert any("fmi2ExitInitializationMode\tError" in ln for ln in lines), lines
+    assert any("parameter L = -1.0 m must be > 0" in ln for ln in lines), lines
+
+
+def test_tunable_parameter_changes_outputs_and_bad_value_fails_step(built, machine):
+    row = valid_row()
+    with FmuInstance(built["fmu"]) as inst:
+        inst.set_real(inst.refs(INPUTS), row)
+        f1 = inst.get(["F_3"])["F_3"]
+        inst.set({"m_platform": machine.inertia.m_platform + 5.0})
+        f2 = inst.get(["F_3"])["F_3"]
+        assert f2 > f1 + 10.0
+        inst.do_step(1e-3)
+        inst.set({"m_platform": -1.0})
+        with pytest.raises(FmuCallError, match="m_platform"):
+            inst.do_step(1e-3)
+        assert inst.get(["F_3"])["F_3"] == f2
+
+
+# ------------------------------------------------------------------ state, reuse
+
+
+def test_state_get_set_serialize_and_reset(built):
+    s = paper_case("traj2-gamma45", law=SMOOTH).sample(n=5)
+    rows = motion_rows(s)
+    with FmuInstance(built["fmu"]) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        fresh = inst.get_real(outs)
+        inst.set_real(ins, list(rows[1]))
+        inst.do_step(1e-3)
+        y1 = inst.get_real(outs)
+        state = inst.get_state()
+        blob = inst.serialize_state(state)
+        inst.set_real(ins, list(rows[3]))
+        inst.do_step(1e-3)
+        assert inst.get_real(outs) != y1
+        inst.set_state(state)
+        assert inst.get_real(outs) == y1
+        inst.set_real(ins, list(rows[4]))
+        inst.set_state(inst.deserialize_state(blob))
+        assert inst.get_real(outs) == y1
+        with pytest.raises(FmuCallError):
+            inst.deserialize_state(blob[:-1])
+        inst.reset()
+        assert inst.get_real(outs) == fresh
+
+
+def test_two_live_instances_and_repeated_instantiation(built, machine):
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=4)
+    rows = motion_rows(s)
+    ref = reference_rows(inverse_dynamics(s, machine))
+    for _ in range(50):
+        with FmuInstance(built["fmu"]) as inst:
+            inst.set_real(inst.refs(INPUTS), list(rows[2]))
+            inst.do_step(1e-3)
+    a, b = FmuInstance(built["fmu"], "a"), FmuInstance(built["fmu"], "b")
+    try:
+        ins, outs = a.refs(INPUTS), a.refs(OUTPUTS)
+        a.set_real(ins, list(rows[0]))
+        b.set_real(ins, list(rows[2]))
+        a.do_step(1e-3)
+        b.do_step(1e-3)
+        assert_close(np.array([a.get_real(outs)]), ref[:1])
+        assert_close(np.array([b.get_real(outs)]), ref[2:3])
+    finally:
+        a.free()
+        b.free()
+
+
+def test_pythonfmu_fmu_carries_the_compiled_model(built):
+    with zipfile.ZipFile(built["py_fmu"]) as z:
+        names = z.namelist()
+    assert f"resources/{native.model_library_name()}" in names
+    assert "resources/og5_generated.py" in names  # the pure-Python fallback
+
+
+def test_c_repr_matches_python_repr(clib):
+    """Parameter messages quote values as Python's repr does."""
+    clib.og5_repr.restype = ctypes.c_char_p
+    clib.og5_repr.argtypes = [ctypes.c_double, ctypes.c_char_p]
+    buf = ctypes.create_string_buffer(32)
+    rng = np.random.default_rng(3)
+    values = [0.0, -0.0, 1.0, -1.0, 0.1, 0.7765, -9.81, 1e-4, 9.999e-5, 1e-5, 123456789.0,
+              1e15, 1e16, 1.5e20, 2.5e-300, 1 / 3, math.pi, math.nan, math.inf, -math.inf,
+              *rng.normal(size=20), *(10.0 ** rng.uniform(-8, 18, 20))]
+    for x in values:
+        assert clib.og5_repr(float(x), buf).decode() == repr(float(x)), x
+
+
+def test_pythonfmu_step_paths_agree(built, machine, tmp_path):
+    """Og5InverseDynamics with its compiled model (ctypes) and without (Python fallback)."""
+    stripped = tmp_path / built["py_fmu"].name
+    with zipfile.ZipFile(built["py_fmu"]) as zin, zipfile.ZipFile(stripped, "w") as zout:
+        for info in zin.infolist():
+            if not info.filename.startswith("resources/og5_model_"):
+                zout.writestr(info, zin.read(info.filename))
+    s = paper_case("traj1-phi90", law=SMOOTH).sample(n=40)
+    f_tool = np.tile([1.0, 2.0, -3.0], (len(s), 1))
+    ref = reference_rows(inverse_dynamics(s, machine, f_tool=f_tool))
+    rows = motion_rows(s, f_tool)
+    for path in (built["py_fmu"], stripped):
+        assert_close(run_fmpy(path, rows), ref)
+        with FmuInstance(path) as inst:
+            inst.set_real(inst.refs(INPUTS), bad_row("stroke"))
+            with pytest.raises(FmuCallError, match="rho_1 = .* outside the stroke"):
+                inst.do_step(1e-3)
