@@ -5,7 +5,9 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: test study lint bench clean
+FMUS   := models/Og5InverseDynamics.fmu models/Og5Trajectory.fmu models/Og5InverseDynamicsNative.fmu
+
+.PHONY: test study lint bench clean fmus
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -13,11 +15,17 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --disable-pip-version-check -e '.[test]'
 	touch $(STAMP)
 
-test: $(STAMP)
+# The FMUs are build outputs (not committed): built when missing or older than their sources.
+$(FMUS) &: $(STAMP) build_fmu.py $(wildcard fmu_src/*) $(wildcard src/og5_fmi/*.py) models/orthoglide5.toml
+	$(PY) build_fmu.py
+
+fmus: $(FMUS)
+
+test: $(STAMP) $(FMUS)
 	$(PY) -m ruff check src tests fmu_src benchmarks build_fmu.py
 	$(PY) -m pytest -q
 
-study: $(STAMP)
+study: $(STAMP) $(FMUS)
 	$(VENV)/bin/og5 study
 
 bench: $(STAMP)
@@ -27,4 +35,4 @@ lint: $(STAMP)
 	$(PY) -m ruff check src tests fmu_src benchmarks build_fmu.py
 
 clean:
-	rm -rf $(VENV) out build dist *.egg-info
+	rm -rf $(VENV) out build dist *.egg-info $(FMUS)

@@ -17,3 +17,13 @@ def machine():
 @pytest.fixture(scope="session")
 def geometry(machine):
     return machine.geometry
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory, machine):
+    """All FMUs, built once per session into a temporary folder (tests the build too)."""
+    from og5_fmi import fmubuild
+
+    dest = tmp_path_factory.mktemp("fmus")
+    fmubuild.build_all(dest)
+    return {name: dest / f"{name}.fmu" for name in fmubuild.FMU_NAMES}

@@ -19,13 +19,6 @@ INPUTS = [n for n, _, _ in contract.INPUTS]
 OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
 
 
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory, machine):
-    dest = tmp_path_factory.mktemp("fmus")
-    fmubuild.build_all(dest)
-    return {name: dest / f"{name}.fmu" for name in fmubuild.FMU_NAMES}
-
-
 def motion_rows(s, f_tool=None):
     ft = np.zeros((len(s), 3)) if f_tool is None else f_tool
     return np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv, ft])

@@ -142,3 +142,47 @@ def test_bad_motion_law():
 def test_unknown_case():
     with pytest.raises(TrajectoryError, match="traj1-phi90"):
         paper_case("traj9")
+
+
+def test_tool_path_from_csv_reproduces_a_trajectory(tmp_path):
+    from og5_fmi.trajectory import ToolPath
+
+    tr = paper_case("traj2-gamma45", law=SMOOTH)
+    s = tr.sample(n=2001)
+    lines = ["t [s],p_x,p_y,p_z,v_x,v_y,v_z,extra"]
+    lines += [",".join(f"{x:.17g}" for x in (s.t[k], *s.p[k], *s.v[k], 0.0))
+              for k in range(len(s))]
+    path = tmp_path / "path.csv"
+    path.write_text("\n".join(lines) + "\n")
+    tp = ToolPath.from_csv(path)
+    assert tp.duration == pytest.approx(tr.duration)
+    t = np.linspace(0.05, tr.duration - 0.05, 50)
+    a, b = tp.sample(t=t), tr.sample(t=t)
+    assert np.abs(a.p - b.p).max() < 1e-9
+    assert np.abs(a.dp - b.dp).max() < 1e-5
+    assert np.abs(a.ddp - b.ddp).max() < 2e-2
+    assert np.abs(np.linalg.norm(a.v, axis=1) - 1).max() < 1e-14
+    assert np.abs(a.dv - b.dv).max() < 1e-4
+    # derivatives are those of the interpolant: check against central differences
+    h = 1e-6
+    sp, sm = tp.sample(t=t + h), tp.sample(t=t - h)
+    assert np.abs((sp.v - sm.v) / (2 * h) - a.dv).max() < 1e-6
+    assert np.abs((sp.dv - sm.dv) / (2 * h) - a.ddv).max() < 1e-4
+
+
+def test_tool_path_errors(tmp_path):
+    from og5_fmi.trajectory import ToolPath
+
+    with pytest.raises(TrajectoryError, match="not found"):
+        ToolPath.from_csv(tmp_path / "none.csv")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,p_x,p_y\n0,0,0\n")
+    with pytest.raises(TrajectoryError, match="missing columns"):
+        ToolPath.from_csv(bad)
+    bad.write_text("t,p_x,p_y,p_z,v_x,v_y,v_z\n0,0,0,0,0,0,-1\n0.1,0,0,0,0,0,-1\n"
+                   "0.1,0,0,0,0,0,-1\n0.3,0,0,0,0,0,-1\n")
+    with pytest.raises(TrajectoryError, match="increase strictly"):
+        ToolPath.from_csv(bad)
+    bad.write_text("t,p_x,p_y,p_z,v_x,v_y,v_z\n0,0,0,0,0,0,-1\n0.1,x,0,0,0,0,-1\n")
+    with pytest.raises(TrajectoryError, match="line 3"):
+        ToolPath.from_csv(bad)

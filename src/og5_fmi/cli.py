@@ -1,6 +1,7 @@
 """The ``og5`` command line.
 
-Subcommands: ``table1``, ``kinematics``, ``dynamics``, ``study``; run ``og5 -h`` and
+Subcommands: ``table1``, ``kinematics``, ``dynamics``, ``build-fmu``, ``sweep``,
+``study``; run ``og5 -h`` and
 ``og5 SUBCOMMAND -h`` for their options. Angles are given in degrees here and converted to
 radians at this edge.
 """
@@ -130,9 +131,22 @@ def cmd_build_fmu(args) -> int:
 
 
 def cmd_study(args) -> int:
-    # Until the drive-sizing study exists, the main job prints the reproduced Table I.
-    ns = argparse.Namespace(radius=0.2, speed=1.0, samples=20001, json=False, params=None)
-    return cmd_table1(ns)
+    from og5_fmi.study import load_config, run_study
+
+    config = load_config(args.config)
+    summary = run_study(config, args.out, progress=not args.no_progress, fmu=args.fmu)
+    pc = summary["paper_choice"]
+    t = pc["tightest"]
+    print(f"verdict: {pc['prismatic']} (prismatic) and {pc['wrist']} (wrist) are "
+          f"{'suitable on every axis' if pc['all_ok'] else 'NOT suitable on every axis'}; "
+          f"tightest: {t['axis']} {t['check']} at {t['utilisation_pct']:.1f} %")
+    for j, a in summary["axes"].items():
+        sel = summary["selection"].get(j, {}).get("selected")
+        print(f"  {j:<8} {a['motor']:<11} {a['verdict']:<40.40} tightest "
+              f"{a['tightest']['check']} {a['tightest']['utilisation_pct']:.1f} %"
+              + (f"; smallest suitable: {sel}" if sel else ""))
+    print(f"report: {args.out}/report.html, {args.out}/report.md, {args.out}/summary.json")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -158,7 +172,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dest", default=None, help="output folder (default models/)")
     p.add_argument("--params", default=None, help="machine parameter TOML for the defaults")
     p.set_defaults(func=cmd_build_fmu)
-    p = sub.add_parser("study", help="the main job (for now: the reproduced Table I)")
+    from og5_fmi.sweep import add_sweep_parser
+
+    add_sweep_parser(sub)
+    p = sub.add_parser("study", help="the main job: closed-loop drive sizing with report")
+    p.add_argument("--config", default=None, help="study TOML (default: the paper's three "
+                                                  "cases and motors; see examples/study.toml)")
+    p.add_argument("--out", default="out", help="output folder (default out/)")
+    p.add_argument("--fmu", default=None, help="mechanism FMU (default "
+                                               "models/Og5InverseDynamics.fmu)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_study)
     return ap
 

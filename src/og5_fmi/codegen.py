@@ -245,3 +245,42 @@ def c_header(tr: ModelTrace | None = None) -> str:
         "#endif",
     ]
     return "\n".join(lines) + "\n"
+
+
+@functools.lru_cache(maxsize=1)
+def task_row_function():
+    """Straight-line Python of the joint-to-task map (closed-form forward kinematics with
+    derivatives, :func:`~og5_fmi.kinematics.three_axis_fk_c` and
+    :func:`~og5_fmi.kinematics.wrist_fk_c`), compiled in memory.
+
+    Returns ``f(q, dq, ddq, L) -> tuple of 18 floats`` (p, dp, ddp, v, dv, ddv); about 3x
+    faster than the component code on floats, used by the co-simulation master per step.
+    """
+    import sympy as sp
+    from sympy.printing.pycode import PythonCodePrinter
+
+    from og5_fmi.kinematics import three_axis_fk_c, wrist_fk_c
+    from og5_fmi.ops import sympy_ops
+
+    ops = sympy_ops()
+    q = sp.symbols("q0:5", real=True)
+    dq = sp.symbols("dq0:5", real=True)
+    ddq = sp.symbols("ddq0:5", real=True)
+    L = sp.Symbol("L", positive=True)
+    p, dp, ddp = three_axis_fk_c(q[:3], dq[:3], ddq[:3], L, ops)
+    v, dv, ddv = wrist_fk_c(q[3:], dq[3:], ddq[3:], ops)
+    exprs = [sp.sympify(e) for e in (*p, *dp, *ddp, *v, *dv, *ddv)]
+    reps, red = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations=None,
+                       order="none")
+    pr = PythonCodePrinter({"standard": "python3", "fully_qualified_modules": False})
+    lines = ["def task_row(q, dq, ddq, L):",
+             f"    ({', '.join(s.name for s in q)},) = q",
+             f"    ({', '.join(s.name for s in dq)},) = dq",
+             f"    ({', '.join(s.name for s in ddq)},) = ddq"]
+    lines += [f"    {s.name} = {pr.doprint(e)}" for s, e in reps]
+    lines.append(f"    return ({', '.join(pr.doprint(e) for e in red)},)")
+    src = "\n".join(lines).replace("math.", "") + "\n"
+    namespace: dict = {}
+    exec(compile("from math import sqrt, sin, cos\n" + src, "<og5_task_row>", "exec"),  # noqa: S102
+         namespace)
+    return namespace["task_row"]

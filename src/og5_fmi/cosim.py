@@ -11,7 +11,9 @@ A fixed-step master (default 1 ms) over fmpy's ``FMU2Slave`` (through
    inputs of ``Og5InverseDynamics``, whose outputs are the efforts Q the mechanism demands
    for that motion (direct feedthrough, so no extra lag);
 3. each drive i steps over [t_k, t_k + dt] with the load remainder
-   ``f_i = Q_i - M_ii0 q_ddot_i`` held (zero-order hold).
+   ``f_i = Q_i - M_ii0 q_ddot_i`` held (zero-order hold); by default as a
+   predictor-corrector: a first step with the remainder at t_k, the mechanism evaluated at
+   the predicted end of the step, the step redone with the mean of both remainders.
 
 Coupling scheme and why it is stable. Feeding the whole inertial load ``M q_ddot`` back one
 step late is an explicit loop around the drive's mechanical pole: with a reflected load
@@ -21,8 +23,14 @@ it diverge at ~4x). Here each drive carries the FMU's ``M_ii`` at the start pose
 own (implicitly integrated) dynamics, so only the remainder ``(M_ii(q) - M_ii0) q_ddot_i +
 sum_(j != i) M_ij q_ddot_j + h_i`` is explicit: its inertial part is a fraction of the lumped
 inertia (|M_ij| / M_ii < 0.2 for the Orthoglide over the cube), so the loop gain of the
-explicit part stays well below one. ``coupling="naive"`` (load_inertia = 0, the whole effort
-fed back) is kept to show the difference; it diverges at 1 kHz.
+explicit part stays well below one. The predictor-corrector makes the held remainder
+second-order accurate over the step (the co-simulation then agrees with the monolithic
+reference to ~5e-7 m / ~7e-6 rad in tracking error) and widens the stable range of the
+explicit part: for an explicit loop gain g per step the plain scheme needs g < 1, the
+corrected one ``|g (1 - g) / 2| < 1``; a plain scheme extrapolating the remainder to
+mid-step was as accurate but halved the stable range, and went unstable with small motors.
+``coupling="naive"`` (load_inertia = 0, the whole effort fed back) is kept to show the
+difference; it diverges at 1 kHz once the reflected load inertia exceeds the motor side's.
 
 Results: :class:`CosimResult`, per step and axis the reference and actual position,
 tracking error, joint rate and acceleration, motor speed, torque, current, voltage and the
@@ -197,14 +205,22 @@ class CosimResult:
 # ============================================================== trajectory sources
 
 class _ArraySource:
-    """Task-space samples precomputed on the step grid (Trajectory or tool path)."""
+    """Task-space samples precomputed on the step grid (Trajectory or tool path), with the
+    reference joint motion from the vectorized inverse kinematics."""
 
-    def __init__(self, trajectory, times: np.ndarray):
+    def __init__(self, trajectory, times: np.ndarray, geometry):
+        from og5_fmi.kinematics import joint_motion
+
         s = trajectory.sample(t=times)
         self.rows = np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv]).tolist()
+        js = joint_motion(s, geometry, check=False)
+        self.refs = list(zip(js.q.tolist(), js.dq.tolist(), js.ddq.tolist(), strict=True))
 
     def get(self, k: int) -> list[float]:
         return self.rows[k]
+
+    def reference(self, k: int, L: float):
+        return self.refs[k]
 
     def step(self, dt: float) -> None:
         pass
@@ -222,6 +238,9 @@ class _FmuSource:
 
     def get(self, k: int) -> list[float]:
         return self.inst.get_real(self.refs)
+
+    def reference(self, k: int, L: float):
+        return joint_reference(self.get(k), L)
 
     def step(self, dt: float) -> None:
         self.inst.do_step(dt)
@@ -293,7 +312,8 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
               catalog: Catalog | None = None, tunings=None, screw=None,
               divergence_limit: float = 0.05, progress=None,
               f_tool: Sequence[float] = (0.0, 0.0, 0.0),
-              extrapolate: bool = True) -> CosimResult:
+              corrector: bool = True,
+              trajectory_fmu: str | Path | None = None) -> CosimResult:
     """Run the closed loop over a trajectory.
 
     Parameters
@@ -311,7 +331,9 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         contract, e.g. the native one).
     source : {"python", "fmu"}
         Reference from the og5_fmi trajectory object or from the ``Og5Trajectory`` FMU
-        (``models/Og5Trajectory.fmu``; only for :class:`~og5_fmi.trajectory.Trajectory`).
+        (only for :class:`~og5_fmi.trajectory.Trajectory`).
+    trajectory_fmu : path, optional
+        The trajectory FMU for ``source="fmu"`` (default ``models/Og5Trajectory.fmu``).
     coupling : {"lumped", "naive"}
         ``lumped``: each drive carries the FMU's M_ii at the start pose, the rest is fed
         back; ``naive``: nothing lumped, the whole effort fed back (unstable at 1 kHz).
@@ -321,10 +343,13 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         ``progress(k, n)`` called every 100 steps.
     f_tool : 3 floats
         Constant tool-tip force of the workpiece on the tool [N].
-    extrapolate : bool
-        Hold the remainder extrapolated to the middle of the step,
-        ``f_k + (f_k - f_(k-1)) / 2``, instead of ``f_k``: the held value is then second-
-        order accurate over the step (the monolithic reference's continuous effort).
+    corrector : bool
+        Predictor-corrector coupling (default): each step is first taken with the
+        remainder at t_k, the mechanism is evaluated at the predicted end of the step, and
+        the step is redone with the mean of both remainders. Second-order accurate over the
+        step and stable for an explicit inertial loop gain up to 2 (the plain scheme: up to
+        1), at the cost of a second FMU evaluation and drive step. False: the remainder at
+        t_k is held (first order; faster).
 
     Returns
     -------
@@ -348,8 +373,11 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
     n = int(math.floor(trajectory.duration / dt + 1e-9)) + 1
     times = np.arange(n) * dt
     params = contract.default_parameters(machine)
-    src = (_FmuSource(models_dir() / "Og5Trajectory.fmu", trajectory_fmu_parameters(trajectory))
-           if source == "fmu" else _ArraySource(trajectory, times))
+    if source not in ("python", "fmu"):
+        raise Og5Error(f"source must be 'python' or 'fmu', got {source!r}")
+    traj_fmu = Path(trajectory_fmu) if trajectory_fmu else models_dir() / "Og5Trajectory.fmu"
+    src = (_FmuSource(traj_fmu, trajectory_fmu_parameters(trajectory))
+           if source == "fmu" else _ArraySource(trajectory, times, machine.geometry))
     mech = FmuInstance(fmu_path, "mechanism", start_values=params)
     ins, outs = mech.refs(_INPUTS), mech.refs(_OUTPUTS)
     cols = _column_names()
@@ -368,21 +396,24 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         for i, d in enumerate(drives):
             d.reset(q0[i], static[i])
         q, dq, ddq = list(q0), list(zero), list(zero)
-        f_prev = [static[i] for i in range(5)]
-        c_ex = 0.5 if extrapolate else 0.0
+        from og5_fmi.codegen import task_row_function
+
+        fk = task_row_function()  # generated straight-line forward kinematics
+        tool = tuple(float(x) for x in f_tool)
+        if corrector not in (True, False):
+            raise Og5Error(f"corrector must be True or False, got {corrector!r}")
         nc = len(CHANNELS)
         t0 = _time.perf_counter()
         for k in range(n):
             t = k * dt
             mech.time = t
-            q_ref, dq_ref, ddq_ref = joint_reference(src.get(k), L)
-            mech.set_real(ins, task_row(q, dq, ddq, L, f_tool))
+            q_ref, dq_ref, ddq_ref = src.reference(k, L)
+            mech.set_real(ins, fk(q, dq, ddq, L) + tool)
             y = mech.get_real(outs)
-            mech.do_step(dt)
             row = buf[k]
             row[0] = t
+            f = [0.0] * 5
             for i in range(5):
-                Q = y[_Q_IDX[i]]
                 err = q_ref[i] - q[i]
                 if not abs(err) <= divergence_limit:
                     raise CosimError(
@@ -390,6 +421,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
                         f"{abs(err):.3g} > {divergence_limit} ({coupling} coupling)",
                         t, "master", JOINTS[i], _partial(buf, k, cols))
                 d = drives[i]
+                Q = y[_Q_IDX[i]]
                 base = 1 + i * nc
                 row[base + 0] = q_ref[i]
                 row[base + 1] = q[i]
@@ -400,10 +432,24 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
                 row[base + 6] = d.torque
                 row[base + 7] = d.torque / d.model.motor.torque_constant
                 row[base + 9] = Q
-                f = Q - lumped[i] * ddq[i]
-                out = d.step(q_ref[i], dq_ref[i], ddq_ref[i], f + c_ex * (f - f_prev[i]))
-                f_prev[i] = f
-                row[base + 8] = out.voltage
+                f[i] = Q - lumped[i] * ddq[i]
+            if corrector:
+                # Predict the step with f_k, evaluate the mechanism at the predicted end,
+                # redo the step with the mean remainder (Heun-like; see module docstring).
+                saved = [d.state for d in drives]
+                pq, pdq, pddq = [0.0] * 5, [0.0] * 5, [0.0] * 5
+                for i, d in enumerate(drives):
+                    o = d.step(q_ref[i], dq_ref[i], ddq_ref[i], f[i])
+                    pq[i], pdq[i], pddq[i] = o.q, o.dq, o.ddq
+                    d.restore(saved[i])
+                mech.set_real(ins, fk(pq, pdq, pddq, L) + tool)
+                yp = mech.get_real(outs)
+                for i in range(5):
+                    f[i] = 0.5 * (f[i] + yp[_Q_IDX[i]] - lumped[i] * pddq[i])
+            mech.do_step(dt)
+            for i, d in enumerate(drives):
+                out = d.step(q_ref[i], dq_ref[i], ddq_ref[i], f[i])
+                buf[k, 1 + i * nc + 8] = out.voltage
                 q[i], dq[i], ddq[i] = out.q, out.dq, out.ddq
             src.step(dt)
             k_done = k + 1

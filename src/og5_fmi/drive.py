@@ -884,6 +884,10 @@ class AxisDrive:
         """(theta [rad], omega [rad/s], T [N.m], integrator [N.m], delayed command [N.m])."""
         return (self.theta, self.omega, self.torque, self.integrator, self.u_prev)
 
+    def restore(self, state: tuple[float, float, float, float, float]) -> None:
+        """Set the drive back to a :attr:`state` (a master's predictor step uses this)."""
+        self.theta, self.omega, self.torque, self.integrator, self.u_prev = state
+
     def step(self, q_ref: float, dq_ref: float, ddq_ref: float,
              load_effort: float) -> DriveOutput:
         """Advance one step dt (see the module docstring for the semantics).

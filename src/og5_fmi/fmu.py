@@ -9,6 +9,7 @@ FMI calls the co-simulation master needs. FMI call failures raise
 from __future__ import annotations
 
 import shutil
+import sys
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -86,7 +87,14 @@ class FmuInstance:
                               modelIdentifier=self.model_description.coSimulation.modelIdentifier,
                               instanceName=instance_name)
         self._callbacks = self._make_callbacks()
-        self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        # A pythonfmu FMU puts its resources folder on sys.path when it loads; that folder
+        # carries a copy of og5_fmi, which would then shadow the installed package for
+        # later imports and for child processes (multiprocessing, Dask workers).
+        saved_path = list(sys.path)
+        try:
+            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        finally:
+            sys.path[:] = saved_path
         self._freed = False
         self.time = start_time
         self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)

@@ -58,15 +58,42 @@ def _evaluator(machine: Machine):
     return model
 
 
+_UNIT = np.vstack([np.zeros(5), np.eye(5)])
+
+
+def _effort_terms_factory(machine: Machine, f_tool, use_c: bool):
+    """``(q, dq) -> (M (5, 5), h (5,))``: the six evaluations (zero and unit accelerations)
+    in one batch of the compiled model, or on floats with the generated Python."""
+    L = machine.geometry.L
+    if use_c:
+        from og5_fmi.native import CModel
+
+        cm = CModel(machine)
+
+        def terms(q, dq):
+            u = np.array([task_row(q, dq, e, L, f_tool) for e in _UNIT.tolist()])
+            Q = cm.evaluate(u)[:, _Q_IDX]
+            return (Q[1:] - Q[0]).T, Q[0]
+        return terms
+    model = _evaluator(machine)
+
+    def terms(q, dq):
+        rows = np.array([model(q, dq, e, f_tool) for e in _UNIT.tolist()])[:, _Q_IDX]
+        return (rows[1:] - rows[0]).T, rows[0]
+    return terms
+
+
 def run_monolithic(trajectory, machine: Machine, motors: Sequence[Motor] | None = None,
                    dt: float = 1e-3, catalog: Catalog | None = None, tunings=None,
                    screw=None, rtol: float = 1e-9, atol: float = 1e-12,
-                   f_tool: Sequence[float] = (0.0, 0.0, 0.0)) -> CosimResult:
+                   f_tool: Sequence[float] = (0.0, 0.0, 0.0),
+                   use_c: bool | None = None) -> CosimResult:
     """Integrate drives + mechanism as one ODE over ``trajectory``.
 
     Parameters are those of :func:`og5_fmi.cosim.run_cosim` (the drives lump the same M_ii
     at the start pose, so their controllers and feed-forward are identical); the result has
-    the same columns.
+    the same columns. ``use_c`` evaluates the mechanism with the compiled generated model
+    (default: when a C compiler is available), else with the generated Python.
     """
     cat = catalog or load_catalog()
     motors = tuple(motors) if motors is not None else default_motors(cat)
@@ -96,15 +123,12 @@ def run_monolithic(trajectory, machine: Machine, motors: Sequence[Motor] | None 
     u_prev = [d.u_prev for d in drives]
     kappas = [m.kappa(0) for m in dm]
 
-    def effort_terms(q, dq):
-        """M(q) (5x5) and h(q, dq) from the float model (unit accelerations)."""
-        h = np.array(model(q, dq, zero, f_tool))[_Q_IDX]
-        M = np.empty((5, 5))
-        for k in range(5):
-            e = [0.0] * 5
-            e[k] = 1.0
-            M[:, k] = np.array(model(q, dq, e, f_tool))[_Q_IDX] - h
-        return M, h
+    if use_c is None:
+        import os
+        import shutil
+
+        use_c = shutil.which(os.environ.get("CC", "gcc")) is not None
+    effort_terms = _effort_terms_factory(machine, tuple(f_tool), use_c)
 
     def accel(th, w, T, kappa):
         q, dq = (th / N).tolist(), (w / N).tolist()

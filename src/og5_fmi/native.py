@@ -298,3 +298,45 @@ def build_native(dest: Path | None = None, machine: Machine | None = None, tr=No
         for name, text in sources.items():
             z.writestr(f"sources/{name}", text)
     return atomic_write_bytes(dest / f"{MODEL_IDENTIFIER}.fmu", buf.getvalue())
+
+
+class CModel:
+    """The compiled generated model, loaded in-process through ctypes (batch evaluation).
+
+    Parameters
+    ----------
+    machine : Machine
+        Parameters (flattened once into the model's parameter vector).
+    library : path, optional
+        A library built by :func:`build_model_library`; compiled into a temporary folder
+        when not given (about a second, needs gcc).
+    """
+
+    def __init__(self, machine: Machine, library: Path | None = None):
+        import ctypes
+
+        import numpy as np
+
+        from og5_fmi.dynamics import PARAM_NAMES, flat_params
+
+        if library is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="og5_cmodel_")
+            library = build_model_library(Path(self._tmp.name), machine)
+        self._lib = ctypes.CDLL(str(library))
+        fn = self._lib.og5_evaluate_batch
+        fn.restype = None
+        fn.argtypes = [ctypes.c_size_t, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+        self._fn = fn
+        flat = flat_params(machine)
+        self._prm = np.ascontiguousarray([flat[n] for n in PARAM_NAMES], dtype=float)
+        self._np = np
+
+    def evaluate(self, u):
+        """Outputs (n, 28) for inputs ``u`` (n, 21) in the contract's orders (no checks)."""
+        np = self._np
+        u = np.ascontiguousarray(u, dtype=float)
+        if u.ndim != 2 or u.shape[1] != 21:
+            raise ValueError(f"inputs must have shape (n, 21), got {u.shape}")
+        y = np.empty((u.shape[0], 28))
+        self._fn(u.shape[0], u.ctypes.data, self._prm.ctypes.data, y.ctypes.data)
+        return y
