@@ -141,7 +141,8 @@ def cmd_study(args) -> int:
           f"{'suitable on every axis' if pc['all_ok'] else 'NOT suitable on every axis'}; "
           f"tightest: {t['axis']} {t['check']} at {t['utilisation_pct']:.1f} %")
     for j, a in summary["axes"].items():
-        sel = summary["selection"].get(j, {}).get("selected")
+        ver = summary["selection"].get(j, {}).get("verified_closed_loop") or {}
+        sel = ver.get("motor")
         print(f"  {j:<8} {a['motor']:<11} {a['verdict']:<40.40} tightest "
               f"{a['tightest']['check']} {a['tightest']['utilisation_pct']:.1f} %"
               + (f"; smallest suitable: {sel}" if sel else ""))

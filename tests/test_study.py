@@ -1,0 +1,158 @@
+"""The main job: configuration checks, artefacts, summary schema, atomic output."""
+
+import json
+import re
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from og5_fmi.study import (
+    StudyConfigError,
+    config_from_dict,
+    default_config,
+    load_config,
+    prepare,
+    run_study,
+)
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def small_config(**study):
+    doc = {"study": {"dt": 1e-3, "dwell": 0.2, **study},
+           "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1}]}
+    return config_from_dict(doc)
+
+
+@pytest.fixture(scope="module")
+def study_out(tmp_path_factory, fmus):
+    out = tmp_path_factory.mktemp("study")
+    summary = run_study(small_config(), out, progress=False, fmu=fmus["Og5InverseDynamics"])
+    return out, summary
+
+
+def test_default_config_is_the_papers():
+    cfg = default_config()
+    assert [c.paper for c in cfg.cases] == ["traj1-phi90", "traj1-phi45", "traj2-gamma45"]
+    assert cfg.prismatic_motor == "NX430 EAF" and cfg.wrist_motor == "FFA 20-80"
+    assert all(c.law == "smooth" and c.radius == 0.2 and c.speed == 1.0 for c in cfg.cases)
+
+
+def test_example_config_parses_and_prepares(fmus):
+    cfg = load_config(EXAMPLES / "study.toml")
+    prep = prepare(cfg, fmus["Og5InverseDynamics"])
+    assert set(prep.trajectories) == {"traj1-phi45-fast", "circle-30deg"}
+    assert cfg.max_utilisation == {"rms_torque": 80.0}
+
+
+@pytest.mark.parametrize("doc, match", [
+    ({"studdy": {}}, "unknown top-level"),
+    ({"study": {"dt": -1}}, "study.dt"),
+    ({"study": {"dt": 0.1}}, "too coarse"),
+    ({"study": {"monolithic": "yes"}}, "study.monolithic"),
+    ({"motors": {"prismatic": "NX999"}}, "motors.prismatic = 'NX999' is not in the catalogue"),
+    ({"motors": {"wrist": "NX430 EAF"}}, "motors.wrist = 'NX430 EAF' is a prismatic motor"),
+    ({"margins": {"max_utilisation": {"torq": 90}}}, "max_utilisation.torq: unknown check"),
+    ({"case": [{"name": "a"}]}, r"case\[0\] \(a\) needs exactly one of paper, kind, csv"),
+    ({"case": [{"name": "a", "paper": "traj9"}]}, r"case\[0\].paper"),
+    ({"case": [{"name": "a", "kind": "traj1", "radius": -0.2}]}, r"case\[0\].radius"),
+    ({"case": [{"name": "a", "kind": "traj1"}, {"name": "a", "kind": "traj2"}]}, "used twice"),
+    ({"case": [{"name": "a", "kind": "traj1", "colour": 1}]}, "unknown key"),
+    ({"case": [{"name": "big", "kind": "traj2", "radius": 0.9}]}, "case 'big'.*unreachable"),
+    ({"case": [{"name": "short", "kind": "traj1", "radius": 0.01}]}, "case 'short'.*too short"),
+    ({"machine": {"overrides": {"inertia": {"m_bar": {"value": -1.0}}}}}, "inertia.m_bar"),
+])
+def test_bad_config_is_named_before_any_work(doc, match, tmp_path, fmus):
+    out = tmp_path / "out"
+    with pytest.raises(StudyConfigError, match=match):
+        run_study(config_from_dict(doc), out, progress=False, fmu=fmus["Og5InverseDynamics"])
+    assert not out.exists()  # nothing was started
+
+
+def test_bad_catalogue_entry_is_named(tmp_path, fmus):
+    from og5_fmi.catalog import default_catalog_file
+
+    text = default_catalog_file().read_text()
+    text = re.sub(r'(\[prismatic\."NX430 EAF"\]\nrated_power = \{ value = )[0-9.]+',
+                  r"\g<1>-5.0", text)
+    (tmp_path / "motors.toml").write_text(text)
+    (tmp_path / "study.toml").write_text('[catalog]\nfile = "motors.toml"\n')
+    with pytest.raises(StudyConfigError, match="NX430 EAF.*rated_power"):
+        run_study(load_config(tmp_path / "study.toml"), tmp_path / "out", progress=False,
+                  fmu=fmus["Og5InverseDynamics"])
+
+
+def test_study_writes_every_artefact(study_out):
+    out, summary = study_out
+    for rel in ("report.md", "report.html", "summary.json", "timeseries/arc.csv",
+                "figures/arc_kinematics.png", "figures/arc_dynamics.png",
+                "figures/arc_closed_loop.png", "figures/torque_speed.png",
+                "figures/utilisation.png"):
+        assert (out / rel).stat().st_size > 1000, rel
+    assert not list(out.glob(".og5-study-*")), "staging folder left behind"
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 5 and "src='figures" not in html
+    md = (out / "report.md").read_text()
+    assert "## Verdict on the configured motors" in md and "NX430 EAF" in md
+
+
+def test_summary_schema(study_out):
+    out, summary = study_out
+    doc = json.loads((out / "summary.json").read_text())
+    assert doc == json.loads(json.dumps(summary))
+    assert doc["schema"] == "og5-fmi/summary/1"
+    joints = ["rho_1", "rho_2", "rho_3", "theta_1", "theta_2"]
+    case = doc["cases"]["arc"]
+    for j in joints:
+        a = case["axes"][j]
+        for key in ("motor", "peak_torque_Nm", "rms_torque_Nm", "max_speed_rad_s",
+                    "peak_load_effort", "max_tracking_error", "utilisation_pct"):
+            assert key in a, (j, key)
+        assert a["peak_torque_Nm"] >= a["rms_torque_Nm"] > 0
+        ax = doc["axes"][j]
+        assert ax["verdict"] == "ok" if ax["ok"] else ax["verdict"].startswith("fails")
+        assert ax["tightest"]["check"] in ax["checks"]
+        assert doc["selection"][j]["selected"] in doc["selection"][j]["candidates"]
+    cm = case["cosim_vs_monolithic"]
+    assert max(cm["torque_rms_diff_rel_peak"].values()) < 0.01
+    assert max(cm["tracking_error_diff"][j] for j in joints[:3]) < 1e-6
+    assert abs(case["energy_balance"]["residual_rel"]) < 1e-9
+    pc = doc["paper_choice"]
+    assert pc["prismatic"] == "NX430 EAF" and pc["wrist"] == "FFA 20-80"
+    assert pc["tightest"]["axis"] in joints
+
+
+def test_interrupted_study_leaves_no_half_written_report(tmp_path, fmus):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "report.md").write_text("previous report\n")
+    cfg = small_config(monolithic=False, select=False)
+
+    def hook(stage):
+        if stage == "sizing":
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(cfg, out, progress=False, fmu=fmus["Og5InverseDynamics"], hook=hook)
+    assert (out / "report.md").read_text() == "previous report\n"
+    assert not (out / "summary.json").exists() and not (out / "report.html").exists()
+    assert not list(out.glob(".og5-study-*"))
+    run_study(cfg, out, progress=False, fmu=fmus["Og5InverseDynamics"])
+    assert (out / "report.md").read_text().startswith("# Orthoglide 5-axis")
+    assert json.loads((out / "summary.json").read_text())["schema"] == "og5-fmi/summary/1"
+
+
+def test_cli_study_with_config_file(tmp_path, fmus, capsys):
+    from og5_fmi.cli import main
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text('[study]\nmonolithic = false\nselect = false\n[[case]]\nname = "c"\n'
+                   'kind = "traj2"\nradius = 0.1\ngamma_deg = 20.0\n')
+    tomllib.loads(cfg.read_text())
+    rc = main(["study", "--config", str(cfg), "--out", str(tmp_path / "o"), "--no-progress",
+               "--fmu", str(fmus["Og5InverseDynamics"])])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "verdict:" in text and "tightest" in text
+    assert main(["study", "--config", str(tmp_path / "missing.toml")]) == 2
