@@ -25,6 +25,25 @@ DT = 1e-3
 REPEAT = 5
 
 
+def drive_step_cost() -> float:
+    """Median cost of one AxisDrive.step [s] (the loop makes 5 or 10 per step)."""
+    import timeit
+
+    from og5_fmi.catalog import load_catalog
+    from og5_fmi.drive import drive_for_axis
+
+    cat = load_catalog()
+    d = drive_for_axis(0, cat["NX430 EAF"], cat.ball_screw, 24.0)
+    d.reset(0.7, 200.0)
+    k = [0]
+
+    def step():
+        k[0] += 1
+        d.step(0.7 + 1e-6 * k[0], 1e-3, 0.0, 200.0)
+
+    return float(np.median(timeit.repeat(step, number=2000, repeat=7))) / 2000
+
+
 def simulate_alone(fmu, traj):
     """fmpy simulate_fmu of the mechanism FMU fed the trajectory at the same step."""
     from fmpy import simulate_fmu
@@ -49,13 +68,19 @@ def main() -> None:
     print(machine_line())
     print(f"closed loop, 3 paper cases (smooth law), 5 axes, dt = {DT * 1e3:g} ms, "
           f"simulated {sim_time:.3f} s, median of {REPEAT}")
-    for label, fmu in (("pythonfmu Og5InverseDynamics", "Og5InverseDynamics.fmu"),
-                       ("native Og5InverseDynamicsNative", "Og5InverseDynamicsNative.fmu")):
+    for label, fmu, corr in (
+            ("pythonfmu Og5InverseDynamics, predictor-corrector", "Og5InverseDynamics.fmu",
+             True),
+            ("pythonfmu Og5InverseDynamics, plain coupling", "Og5InverseDynamics.fmu", False),
+            ("native Og5InverseDynamicsNative, predictor-corrector",
+             "Og5InverseDynamicsNative.fmu", True),
+            ("native Og5InverseDynamicsNative, plain coupling",
+             "Og5InverseDynamicsNative.fmu", False)):
         path = models_dir() / fmu
         loops, totals, steps = [], [], 0
         for _ in range(REPEAT):
             t0 = time.perf_counter()
-            res = [run_cosim(t, m, fmu_path=path) for t in trajs]
+            res = [run_cosim(t, m, fmu_path=path, corrector=corr) for t in trajs]
             totals.append(time.perf_counter() - t0)
             loops.append(sum(r.wall_time for r in res))
             steps = sum(len(r.t) for r in res)
@@ -75,3 +100,5 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+    print(f"  one drive step (python-control matrices stepped on floats): "
+          f"{drive_step_cost() * 1e6:.1f} us")

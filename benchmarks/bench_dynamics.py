@@ -2,7 +2,8 @@
 
 Run: ``python benchmarks/bench_dynamics.py``. Compares, in one run, the public
 ``inverse_dynamics`` (validity checks, chunked) at several chunk sizes and without checks,
-and the independent Newton-Euler reference route (batched 15x15 solves) on fewer samples.
+its generated-C backend, and the independent Newton-Euler reference route (batched 15x15
+solves) on fewer samples.
 """
 
 from __future__ import annotations
@@ -29,11 +30,15 @@ def main() -> None:
     print(machine_line())
     print(f"inverse dynamics (efforts + M diagonal + energies), N = {N:.0e} samples")
     rates = {}
+    inverse_dynamics(paper_case("traj2-gamma45").sample(n=10), m,
+                     backend="c")  # compile the C model before timing
     for label, kw in (("chunk 2048", dict(chunk=2048)),
                       ("chunk 8192", dict(chunk=8192)),
                       ("chunk 32768", dict(chunk=32768)),
                       ("one block", dict(chunk=N)),
-                      ("chunk 8192, no checks", dict(chunk=8192, check=False))):
+                      ("chunk 8192, no checks", dict(chunk=8192, check=False)),
+                      ("generated C backend, with checks", dict(backend="c")),
+                      ("generated C backend, no checks", dict(backend="c", check=False))):
         t = median_time(lambda kw=kw: inverse_dynamics(s, m, **kw), repeat=5)
         rates[label] = N / t
         print(f"  {label:<24} {t * 1e3:8.1f} ms  {N / t:10.3e} samples/s")

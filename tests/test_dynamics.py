@@ -335,3 +335,15 @@ def test_formulations_agree_on_paper_cases(case, machine):
     qa = dyn.inverse_dynamics(s, machine).Q
     qb = inverse_dynamics_newton(s, machine)
     assert np.abs(qa - qb).max() <= 1e-9 * np.abs(qa).max()
+
+
+def test_c_backend_equals_numpy(machine):
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=3001)
+    f = np.tile([10.0, -20.0, 5.0], (len(s), 1))
+    m = machine.with_friction([5, 5, 5, 0.1, 0.1], [1, 1, 1, 0.05, 0.05])
+    a = dyn.inverse_dynamics(s, m, f_tool=f)
+    b = dyn.inverse_dynamics(s, m, f_tool=f, backend="c")
+    for x, y in ((a.Q, b.Q), (a.M_diag, b.M_diag), (a.E_kin, b.E_kin), (a.joints.q, b.joints.q)):
+        assert np.abs(x - y).max() <= 1e-12 * np.abs(x).max()
+    with pytest.raises(ValueError, match="backend"):
+        dyn.inverse_dynamics(s, m, backend="fortran")

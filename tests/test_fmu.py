@@ -9,45 +9,22 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 import pytest
+from fmu_helpers import (
+    INPUTS,
+    OUTPUTS,
+    assert_close,
+    motion_rows,
+    random_trajectories,
+    reference_rows,
+    run_fmpy,
+    tilted,
+    valid_row,
+)
 
 from og5_fmi import contract, fmubuild
 from og5_fmi.dynamics import inverse_dynamics
 from og5_fmi.fmu import FmuCallError, FmuInstance
 from og5_fmi.trajectory import PAPER_CASES, SMOOTH, MotionLaw, Trajectory, paper_case
-
-INPUTS = [n for n, _, _ in contract.INPUTS]
-OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
-
-
-def motion_rows(s, f_tool=None):
-    ft = np.zeros((len(s), 3)) if f_tool is None else f_tool
-    return np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv, ft])
-
-
-def reference_rows(res):
-    j = res.joints
-    cols = [j.q[:, :3], j.dq[:, :3], j.ddq[:, :3], j.q[:, 3:], j.dq[:, 3:], j.ddq[:, 3:], res.Q,
-            res.E_kin[:, None], res.E_pot[:, None], res.P_mech[:, None], res.M_diag]
-    return np.hstack(cols)
-
-
-def assert_close(got, ref, rtol=1e-10):
-    scale = np.maximum(np.abs(ref).max(axis=0), 1.0)
-    err = np.abs(got - ref).max(axis=0) / scale
-    worst = int(np.argmax(err))
-    assert err.max() <= rtol, f"{OUTPUTS[worst]}: relative error {err.max():.3g}"
-
-
-def run_slave(path, rows, dt=1e-3):
-    with FmuInstance(path) as inst:
-        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
-        out = []
-        for row in rows:
-            inst.set_real(ins, list(row))
-            inst.do_step(dt)
-            out.append(inst.get_real(outs))
-    return np.array(out)
-
 
 # ------------------------------------------------------------------ standard
 
@@ -97,20 +74,8 @@ def test_model_description_is_complete(fmus):
 
 # ------------------------------------------------------------------ exactness
 
-def random_trajectories():
-    rng = np.random.default_rng(11)
-    out = []
-    for kind in ("traj1", "traj2", "traj1"):
-        out.append(Trajectory(kind, radius=float(rng.uniform(0.05, 0.2)),
-                              speed=float(rng.uniform(0.3, 1.2)),
-                              phi=float(rng.uniform(-3, 3)), gamma=float(rng.uniform(0, 0.8)),
-                              centre=tuple(rng.uniform(-0.1, 0.0, 3)),
-                              law=MotionLaw("smooth", accel=8.0, jerk=300.0)))
-    return out
-
-
 CASES = [paper_case(c, law=SMOOTH) for c in PAPER_CASES] + [paper_case("traj2-gamma45")] \
-    + random_trajectories()
+    + random_trajectories(11, ("traj1", "traj2", "traj1"))
 
 
 @pytest.mark.parametrize("traj", CASES, ids=lambda t: f"{t.kind}-{t.radius:.3f}-{t.law.kind}")
@@ -118,8 +83,8 @@ def test_low_level_api_matches_og5_fmi(fmus, machine, traj):
     s = traj.sample(dt=2e-3)
     f_tool = np.tile([5.0, -8.0, 12.0], (len(s), 1))
     ref = reference_rows(inverse_dynamics(s, machine, f_tool=f_tool))
-    got = run_slave(fmus["Og5InverseDynamics"], motion_rows(s, f_tool))
-    assert_close(got, ref)
+    got = run_fmpy(fmus["Og5InverseDynamics"], motion_rows(s, f_tool))
+    assert_close(got, ref, rtol=1e-10)
 
 
 @pytest.mark.parametrize("case", PAPER_CASES)
@@ -140,8 +105,8 @@ def test_simulate_fmu_matches_og5_fmi(fmus, machine, case):
     ref = reference_rows(inverse_dynamics(s, machine))
     # fmpy samples the outputs after doStep(t, h) at t + h: row k holds the outputs of the
     # inputs applied at t_(k-1) (row 0: the inputs of t = 0). The FMU itself has no lag.
-    assert_close(got[1:], ref[:-1])
-    assert_close(got[:1], ref[:1])
+    assert_close(got[1:], ref[:-1], rtol=1e-10)
+    assert_close(got[:1], ref[:1], rtol=1e-10)
 
 
 def test_direct_feedthrough_without_step(fmus, machine):
@@ -152,7 +117,7 @@ def test_direct_feedthrough_without_step(fmus, machine):
         ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
         for k in (2, 5, 3):
             inst.set_real(ins, list(rows[k]))
-            assert_close(np.array([inst.get_real(outs)]), ref[k:k + 1])
+            assert_close(np.array([inst.get_real(outs)]), ref[k:k + 1], rtol=1e-10)
 
 
 def test_state_get_set_serialize_and_reset(fmus, machine):
@@ -199,26 +164,13 @@ def test_repeated_instantiation_and_two_live_instances(fmus, machine):
         b.do_step(1e-3)
         assert b.get_real(outs) == first
         ref = reference_rows(inverse_dynamics(s, machine))
-        assert_close(np.array([a.get_real(outs)]), ref[:1])
+        assert_close(np.array([a.get_real(outs)]), ref[:1], rtol=1e-10)
     finally:
         a.free()
         b.free()
 
 
 # ------------------------------------------------------------------ bad input
-
-def valid_row():
-    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=3)
-    return list(motion_rows(s)[1])
-
-
-def tilted(deg_y, deg_x=0.0):
-    # tool axis with theta_1 = deg_y (rotation about x), theta_2 = deg_x, no derivatives
-    from og5_fmi.kinematics import forward_kinematics_wrist
-
-    v, _, _ = forward_kinematics_wrist(np.radians([[deg_y, deg_x]]))
-    return list(v[0])
-
 
 BAD = {
     "unreachable": ({"p_y": 0.7, "p_z": 0.5}, ["p_y", "p_z", "out of reach"]),
@@ -297,7 +249,7 @@ def test_trajectory_fmu_chained_by_name_equals_og5_fmi(fmus, machine):
     got = np.array(rows)
     t = np.arange(n + 1) * dt
     ref = reference_rows(inverse_dynamics(traj.sample(t=t), machine))
-    assert_close(got, ref)
+    assert_close(got, ref, rtol=1e-10)
 
 
 def test_trajectory_fmu_outputs_and_bad_parameter(fmus):

@@ -11,14 +11,23 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 import pytest
+from fmu_helpers import (
+    INPUTS,
+    OUTPUTS,
+    assert_close,
+    motion_rows,
+    random_trajectories,
+    reference_rows,
+    run_fmpy,
+    tilted,
+    valid_row,
+)
 
 from og5_fmi import codegen, contract, fmubuild, native
 from og5_fmi.dynamics import inverse_dynamics
 from og5_fmi.fmu import FmuCallError, FmuInstance
-from og5_fmi.trajectory import PAPER_CASES, SMOOTH, MotionLaw, Trajectory, paper_case
+from og5_fmi.trajectory import PAPER_CASES, SMOOTH, paper_case
 
-INPUTS = [n for n, _, _ in contract.INPUTS]
-OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
 PARAMS = [n for n, _, _ in contract.PARAMETERS]
 HOST_SRC = Path(__file__).parent / "c_host" / "host.c"
 RTOL = 1e-12
@@ -60,36 +69,6 @@ def defaults(machine):
     return contract.default_parameters(machine)
 
 
-def motion_rows(s, f_tool=None):
-    ft = np.zeros((len(s), 3)) if f_tool is None else f_tool
-    return np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv, ft])
-
-
-def reference_rows(res):
-    j = res.joints
-    cols = [j.q[:, :3], j.dq[:, :3], j.ddq[:, :3], j.q[:, 3:], j.dq[:, 3:], j.ddq[:, 3:], res.Q,
-            res.E_kin[:, None], res.E_pot[:, None], res.P_mech[:, None], res.M_diag]
-    return np.hstack(cols)
-
-
-def assert_close(got, ref, rtol=RTOL):
-    scale = np.maximum(np.abs(ref).max(axis=0), 1.0)
-    err = np.abs(got - ref).max(axis=0) / scale
-    worst = int(np.argmax(err))
-    assert err.max() <= rtol, f"{OUTPUTS[worst]}: relative error {err.max():.3g}"
-
-
-def run_fmpy(path, rows, dt=1e-3):
-    with FmuInstance(path) as inst:
-        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
-        out = []
-        for row in rows:
-            inst.set_real(ins, list(row))
-            inst.do_step(dt)
-            out.append(inst.get_real(outs))
-    return np.array(out)
-
-
 def run_host(built, rows, tmp_path, dt=1e-3, params=None, bench=0):
     """Run the C host over ``rows``; returns (outputs, statuses, stdout lines)."""
     inp, outp = tmp_path / "in.csv", tmp_path / "out.csv"
@@ -112,19 +91,8 @@ def run_host(built, rows, tmp_path, dt=1e-3, params=None, bench=0):
     return data[:, 2:], data[:, 1].astype(int), lines
 
 
-def random_trajectories():
-    rng = np.random.default_rng(23)
-    out = []
-    for kind in ("traj1", "traj2", "traj2"):
-        out.append(Trajectory(kind, radius=float(rng.uniform(0.05, 0.2)),
-                              speed=float(rng.uniform(0.3, 1.2)),
-                              phi=float(rng.uniform(-3, 3)), gamma=float(rng.uniform(0, 0.8)),
-                              centre=tuple(rng.uniform(-0.1, 0.0, 3)),
-                              law=MotionLaw("smooth", accel=8.0, jerk=300.0)))
-    return out
-
-
-CASES = [paper_case(c, law=SMOOTH) for c in PAPER_CASES] + random_trajectories()
+CASES = [paper_case(c, law=SMOOTH) for c in PAPER_CASES] + random_trajectories(
+    23, ("traj1", "traj2", "traj2"))
 CASE_IDS = [f"paper-{c}" for c in PAPER_CASES] + ["random-1", "random-2", "random-3"]
 
 
@@ -246,11 +214,11 @@ def test_native_matches_og5_fmi_through_fmpy_and_c_host(built, machine, traj, tm
     f_tool = np.tile([5.0, -8.0, 12.0], (len(s), 1))
     ref = reference_rows(inverse_dynamics(s, machine, f_tool=f_tool))
     rows = motion_rows(s, f_tool)
-    assert_close(run_fmpy(built["fmu"], rows), ref)
+    assert_close(run_fmpy(built["fmu"], rows), ref, rtol=RTOL)
     got, status, lines = run_host(built, rows, tmp_path)
     assert got is not None, lines
     assert (status == 0).all() and not [ln for ln in lines if ln.startswith("LOG")], lines
-    assert_close(got, ref)
+    assert_close(got, ref, rtol=RTOL)
 
 
 def test_simulate_fmu_matches_og5_fmi(built, machine):
@@ -268,7 +236,7 @@ def test_simulate_fmu_matches_og5_fmi(built, machine):
     got = np.column_stack([res[n] for n in OUTPUTS])
     ref = reference_rows(inverse_dynamics(s, machine))
     # fmpy records the outputs after doStep(t, h) at t + h (see tests/test_fmu.py)
-    assert_close(got[1:], ref[:-1])
+    assert_close(got[1:], ref[:-1], rtol=RTOL)
 
 
 def test_friction_is_in_the_native_model(built, machine):
@@ -284,7 +252,7 @@ def test_friction_is_in_the_native_model(built, machine):
             inst.set_real(ins, list(row))
             inst.do_step(1e-3)
             got.append(inst.get_real(outs))
-    assert_close(np.array(got), ref)
+    assert_close(np.array(got), ref, rtol=RTOL)
 
 
 def _friction_fields(machine, fric):
@@ -323,18 +291,6 @@ def test_c_host_process_has_no_libpython(built, tmp_path):
 
 
 # ------------------------------------------------------------------ bad input
-
-
-def valid_row():
-    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=3)
-    return list(motion_rows(s)[1])
-
-
-def tilted(deg_y, deg_x=0.0):
-    from og5_fmi.kinematics import forward_kinematics_wrist
-
-    v, _, _ = forward_kinematics_wrist(np.radians([[deg_y, deg_x]]))
-    return list(v[0])
 
 
 BAD = {
@@ -547,8 +503,8 @@ def test_two_live_instances_and_repeated_instantiation(built, machine):
         b.set_real(ins, list(rows[2]))
         a.do_step(1e-3)
         b.do_step(1e-3)
-        assert_close(np.array([a.get_real(outs)]), ref[:1])
-        assert_close(np.array([b.get_real(outs)]), ref[2:3])
+        assert_close(np.array([a.get_real(outs)]), ref[:1], rtol=RTOL)
+        assert_close(np.array([b.get_real(outs)]), ref[2:3], rtol=RTOL)
     finally:
         a.free()
         b.free()
@@ -586,7 +542,7 @@ def test_pythonfmu_step_paths_agree(built, machine, tmp_path):
     ref = reference_rows(inverse_dynamics(s, machine, f_tool=f_tool))
     rows = motion_rows(s, f_tool)
     for path in (built["py_fmu"], stripped):
-        assert_close(run_fmpy(path, rows), ref)
+        assert_close(run_fmpy(path, rows), ref, rtol=RTOL)
         with FmuInstance(path) as inst:
             inst.set_real(inst.refs(INPUTS), bad_row("stroke"))
             with pytest.raises(FmuCallError, match="rho_1 = .* outside the stroke"):

@@ -1,0 +1,68 @@
+"""Helpers shared by the FMU test modules (test_fmu, test_native)."""
+
+import numpy as np
+
+from og5_fmi import contract
+from og5_fmi.fmu import FmuInstance
+from og5_fmi.trajectory import SMOOTH, MotionLaw, Trajectory, paper_case
+
+INPUTS = [n for n, _, _ in contract.INPUTS]
+OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
+
+
+def motion_rows(s, f_tool=None):
+    """FMU input rows (N, 21) of task samples and an optional tool force."""
+    ft = np.zeros((len(s), 3)) if f_tool is None else f_tool
+    return np.hstack([s.p, s.dp, s.ddp, s.v, s.dv, s.ddv, ft])
+
+
+def reference_rows(res):
+    """og5_fmi's values (N, 28) in the FMU's output order."""
+    j = res.joints
+    cols = [j.q[:, :3], j.dq[:, :3], j.ddq[:, :3], j.q[:, 3:], j.dq[:, 3:], j.ddq[:, 3:], res.Q,
+            res.E_kin[:, None], res.E_pot[:, None], res.P_mech[:, None], res.M_diag]
+    return np.hstack(cols)
+
+
+def assert_close(got, ref, rtol):
+    """Column-wise relative agreement; the failure names the worst output."""
+    scale = np.maximum(np.abs(ref).max(axis=0), 1.0)
+    err = np.abs(got - ref).max(axis=0) / scale
+    worst = int(np.argmax(err))
+    assert err.max() <= rtol, f"{OUTPUTS[worst]}: relative error {err.max():.3g}"
+
+
+def run_fmpy(path, rows, dt=1e-3):
+    """Step an FMU through the low-level API over input rows; outputs (N, 28)."""
+    with FmuInstance(path) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        out = []
+        for row in rows:
+            inst.set_real(ins, list(row))
+            inst.do_step(dt)
+            out.append(inst.get_real(outs))
+    return np.array(out)
+
+
+def random_trajectories(seed, kinds):
+    """Smooth random trajectories of the given kinds (reproducible)."""
+    rng = np.random.default_rng(seed)
+    return [Trajectory(kind, radius=float(rng.uniform(0.05, 0.2)),
+                       speed=float(rng.uniform(0.3, 1.2)), phi=float(rng.uniform(-3, 3)),
+                       gamma=float(rng.uniform(0, 0.8)),
+                       centre=tuple(rng.uniform(-0.1, 0.0, 3)),
+                       law=MotionLaw("smooth", accel=8.0, jerk=300.0)) for kind in kinds]
+
+
+def valid_row():
+    """One valid input row (Traj I phi = 45 deg)."""
+    s = paper_case("traj1-phi45", law=SMOOTH).sample(n=3)
+    return list(motion_rows(s)[1])
+
+
+def tilted(deg_y, deg_x=0.0):
+    """Tool axis with theta_1 = deg_y (about x) and theta_2 = deg_x, as a list."""
+    from og5_fmi.kinematics import forward_kinematics_wrist
+
+    v, _, _ = forward_kinematics_wrist(np.radians([[deg_y, deg_x]]))
+    return list(v[0])
