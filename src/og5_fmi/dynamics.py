@@ -230,6 +230,7 @@ def inverse_dynamics_c(p, dp, ddp, v, dv, ddv, f_tool, prm: Mapping[str, Any],
     e_kin_wrist = zero
     e_pot_wrist = zero
     m_wrist = zero
+    ma_wrist = (zero, zero, zero)  # sum of m_B a_B over the wrist bodies
     mass_rot = [zero, zero]
     for name in WRIST_BODIES:
         om, al = kin[name]
@@ -238,6 +239,7 @@ def inverse_dynamics_c(p, dp, ddp, v, dv, ddv, f_tool, prm: Mapping[str, Any],
         if name == "terminal":  # the workpiece's force on the tool, at l v from W
             moment = sub(moment, cross(scale(ell, v), f_tool))
         f_p = add(f_p, force)
+        ma_wrist = add(ma_wrist, add(force, scale(prm[f"{name}_m"], g)))
         u1, u2 = partial[name]
         T1 = T1 + dot(u1, moment)
         T2 = T2 + dot(u2, moment)
@@ -280,6 +282,12 @@ def inverse_dynamics_c(p, dp, ddp, v, dv, ddv, f_tool, prm: Mapping[str, Any],
     for name, val in zip(EFFORTS, Q, strict=True):
         out[name] = val
     out["E_kin"], out["E_pot"], out["P_mech"] = e_kin, e_pot, p_mech
+    # Shaking force: rate of change of the moving bodies' linear momentum, sum m_B a_B
+    # (carriages along e_i, each leg's two bars with centres at (A_i + P)/2, platform,
+    # wrist bodies); the frame receives m_total g - F_sh. Not an FMU output.
+    for i in range(3):
+        out[f"F_sh_{'xyz'[i]}"] = ((m_c + m_b) * ddrho[i] + (3.0 * m_b + m_p) * ddp[i]
+                                   + ma_wrist[i])
     if with_mass:
         # Prismatic k: p_dot = g_k (column k of J^-1) per unit rho_dot_k; the wrist bodies
         # only translate with P under rho_dot (their omegas depend on theta_dot alone).

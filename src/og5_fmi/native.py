@@ -340,3 +340,53 @@ class CModel:
         y = np.empty((u.shape[0], 28))
         self._fn(u.shape[0], u.ctypes.data, self._prm.ctypes.data, y.ctypes.data)
         return y
+
+
+class SweepKernel:
+    """The generated sweep kernel (:func:`og5_fmi.codegen.sweep_kernel_source`) compiled
+    and loaded through ctypes: efforts, joint rates and accelerations and the shaking force
+    for a batch of samples.
+
+    Parameters
+    ----------
+    machine : Machine
+    directory : path, optional
+        Where to put the library (a temporary folder, removed with the object, by default).
+    """
+
+    def __init__(self, machine: Machine, directory: Path | None = None):
+        import ctypes
+
+        import numpy as np
+
+        from og5_fmi.codegen import SWEEP_OUTPUTS, sweep_kernel_source
+        from og5_fmi.dynamics import PARAM_NAMES, flat_params
+
+        if directory is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="og5_sweep_")
+            directory = Path(self._tmp.name)
+        lib = compile_shared({"og5_sweep.c": sweep_kernel_source()}, ["og5_sweep.c"],
+                             Path(directory) / f"og5_sweep_{os.getpid()}.so",
+                             extra_flags=("-Wno-unused-variable",))
+        self._lib = ctypes.CDLL(str(lib))
+        fn = self._lib.og5_sweep_batch
+        fn.restype = None
+        fn.argtypes = [ctypes.c_size_t] + [ctypes.c_void_p] * 8
+        self._fn = fn
+        self.outputs = SWEEP_OUTPUTS
+        flat = flat_params(machine)
+        self._prm = np.ascontiguousarray([flat[n] for n in PARAM_NAMES], dtype=float)
+        self._np = np
+
+    def evaluate(self, p, dp, ddp, v, dv, ddv):
+        """Outputs (n, 18) in :data:`~og5_fmi.codegen.SWEEP_OUTPUTS` order for task-space
+        samples given as six (n, 3) arrays (no checks, no tool force)."""
+        np = self._np
+        arrs = [np.ascontiguousarray(a, dtype=float) for a in (p, dp, ddp, v, dv, ddv)]
+        n = arrs[0].shape[0]
+        for a in arrs:
+            if a.shape != (n, 3):
+                raise ValueError(f"inputs must all have shape ({n}, 3), got {a.shape}")
+        y = np.empty((n, len(self.outputs)))
+        self._fn(n, *(a.ctypes.data for a in arrs), self._prm.ctypes.data, y.ctypes.data)
+        return y

@@ -69,7 +69,6 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
-import ctypes
 import dataclasses
 import functools
 import hashlib
@@ -79,7 +78,6 @@ import math
 import os
 import sqlite3
 import sys
-import tempfile
 import time
 import tomllib
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -91,17 +89,13 @@ import numpy as np
 
 from og5_fmi.catalog import Motor, default_catalog_file, load_catalog
 from og5_fmi.dynamics import (
-    INPUT_NAMES,
-    OUTPUT_NAMES,
-    PARAM_NAMES,
     check_task_samples,
-    flat_params,
     inverse_dynamics,
 )
 from og5_fmi.errors import Og5Error
 from og5_fmi.kinematics import SINGULAR_TOL, UNIT_TOL
 from og5_fmi.ops import add, cross, scale
-from og5_fmi.params import EFFORTS, WRIST_BODIES, Machine, default_machine_file, load_machine
+from og5_fmi.params import WRIST_BODIES, Machine, default_machine_file, load_machine
 from og5_fmi.trajectory import PAPER_CASES, MotionLaw, TaskSamples, Trajectory, paper_case
 
 SCHEMA_VERSION = 1
@@ -432,18 +426,16 @@ class _Context:
 
 
 def _load_native(machine: Machine):
-    """The generated C model through ctypes, or None (with a warning) if it cannot be built."""
+    """The generated sweep kernel (efforts, joint rates and accelerations, shaking force in
+    one C pass; :class:`og5_fmi.native.SweepKernel`), or None (with a warning) if it cannot
+    be built."""
     from og5_fmi import native
 
     try:
-        dest = Path(tempfile.mkdtemp(prefix="og5_sweep_native_"))
-        lib = ctypes.CDLL(str(native.build_model_library(dest, machine)))
+        return native.SweepKernel(machine)
     except (Og5Error, OSError) as exc:
         print(f"og5 sweep: native backend unavailable ({exc}); using numpy", file=sys.stderr)
         return None
-    lib.og5_evaluate_batch.argtypes = [ctypes.c_size_t] + [ctypes.c_void_p] * 3
-    lib.og5_evaluate_batch.restype = None
-    return lib
 
 
 @functools.lru_cache(maxsize=4)
@@ -526,27 +518,16 @@ def _screen(p: np.ndarray, v: np.ndarray, machine: Machine) -> np.ndarray:
     return ok
 
 
-def _dynamics_native(lib, s: TaskSamples, machine: Machine) -> dict[str, np.ndarray]:
-    n = len(s)
-    u = np.zeros((n, len(INPUT_NAMES)))
-    for k, a in enumerate((s.p, s.dp, s.ddp, s.v, s.dv, s.ddv)):
-        u[:, 3 * k:3 * k + 3] = a
-    fp = flat_params(machine)
-    prm = np.array([fp[k] for k in PARAM_NAMES])
-    y = np.empty((n, len(OUTPUT_NAMES)))
-    lib.og5_evaluate_batch(n, u.ctypes.data, prm.ctypes.data, y.ctypes.data)
-    col = {name: y[:, i] for i, name in enumerate(OUTPUT_NAMES)}
-    joints = ("rho_1", "rho_2", "rho_3", "theta_1", "theta_2")
-    return {"Q": np.stack([col[e] for e in EFFORTS], axis=1),
-            "q": np.stack([col[j] for j in joints], axis=1),
-            "dq": np.stack([col["d" + j] for j in joints], axis=1),
-            "ddq": np.stack([col["dd" + j] for j in joints], axis=1)}
+def _dynamics_native(kernel, s: TaskSamples) -> dict[str, np.ndarray]:
+    y = kernel.evaluate(s.p, s.dp, s.ddp, s.v, s.dv, s.ddv)
+    return {"Q": y[:, 0:5], "dq": y[:, 5:10], "ddq": y[:, 10:15], "F_sh": y[:, 15:18]}
 
 
 def _dynamics(ctx: _Context, s: TaskSamples) -> dict[str, np.ndarray]:
-    """Efforts and joint motion of checked samples: Q, q, dq, ddq, each (n, 5)."""
+    """Efforts and joint motion of checked samples: Q, dq, ddq (n, 5), and q (numpy
+    backend) or the shaking force F_sh (n, 3) (native backend)."""
     if ctx.native is not None:
-        return _dynamics_native(ctx.native, s, ctx.machine)
+        return _dynamics_native(ctx.native, s)
     r = inverse_dynamics(s, ctx.machine, with_mass=False, check=False, chunk=16384)
     return {"Q": r.Q, "q": r.joints.q, "dq": r.joints.dq, "ddq": r.joints.ddq}
 
@@ -645,7 +626,9 @@ def _placement_metrics(t: np.ndarray, dyn: Mapping[str, np.ndarray],
     out["energy"] = _trapz(t, np.maximum(power, 0.0).sum(axis=1))
     out["energy_bus"] = _trapz(t, np.maximum(power.sum(axis=1), 0.0))
     out["energy_abs"] = _trapz(t, np.abs(power).sum(axis=1))
-    fsh = shaking_force(dyn["q"], dyn["dq"], dyn["ddq"], s.ddp, s.v, s.dv, s.ddv, machine)
+    fsh = dyn.get("F_sh")
+    if fsh is None:
+        fsh = shaking_force(dyn["q"], dyn["dq"], dyn["ddq"], s.ddp, s.v, s.dv, s.ddv, machine)
     mag = np.sqrt((fsh**2).sum(axis=1)).reshape(-1, n)
     out["peak_shaking"] = mag.max(axis=1)
     out["rms_shaking"] = np.sqrt(_trapz(t, mag**2) / (t[-1] - t[0]))
@@ -1044,6 +1027,25 @@ def best_row(rows: Sequence[Mapping], cfg: SweepConfig) -> dict | None:
 
 # ============================================================== figures and outputs
 
+def objective_label(name: str) -> str:
+    """Axis label with unit for an objective column."""
+    if name.startswith(("energy",)):
+        unit = "J"
+    elif name.startswith(("peak_shaking", "rms_shaking", "peak_force")):
+        unit = "N"
+    elif name == "peak_torque":
+        unit = "N.m"
+    elif name.startswith(("util", "max_utilisation")):
+        unit = "%"
+    elif name[-1:] in "123" and name.startswith(("peak_", "rms_")):
+        unit = "N"
+    elif name[-1:] in "45" and name.startswith(("peak_", "rms_")):
+        unit = "N.m"
+    else:
+        return name
+    return f"{name} [{unit}]"
+
+
 def pareto_figure(rows, cfg: SweepConfig):
     """Pairwise scatter of the Pareto objectives; the front highlighted."""
     from og5_fmi.report import _pyplot
@@ -1058,8 +1060,8 @@ def pareto_figure(rows, cfg: SweepConfig):
         ax.scatter([r[a] for r in el], [r[b] for r in el], s=8, c="0.6", label="feasible")
         fs = sorted(front, key=lambda r: r[a])
         ax.plot([r[a] for r in fs], [r[b] for r in fs], "o", c="C3", ms=4, label="Pareto front")
-        ax.set_xlabel(a)
-        ax.set_ylabel(b)
+        ax.set_xlabel(objective_label(a))
+        ax.set_ylabel(objective_label(b))
         ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.suptitle(f"{cfg.case}: {len(el)} feasible of {len(rows)} points, "
@@ -1108,7 +1110,7 @@ def heatmap_figure(rows, cfg: SweepConfig, objective: str):
             ax.set_title(f"dz = {zl * 1e3:.0f} mm")
             ax.set_xlabel("dx [mm]")
             ax.set_ylabel("dy [mm]")
-        fig.colorbar(im, ax=list(axes[0]), label=objective)
+        fig.colorbar(im, ax=list(axes[0]), label=objective_label(objective))
     else:
         fig, ax = plt.subplots(figsize=(5.5, 4.5))
         ok = [(k, v) for k, v in best.items() if v is not None]
@@ -1116,7 +1118,7 @@ def heatmap_figure(rows, cfg: SweepConfig, objective: str):
         if ok:
             sc = ax.scatter([k[0] * 1e3 for k, _ in ok], [k[1] * 1e3 for k, _ in ok],
                             c=[v for _, v in ok], s=14, cmap="viridis")
-            fig.colorbar(sc, ax=ax, label=objective)
+            fig.colorbar(sc, ax=ax, label=objective_label(objective))
         if bad:
             ax.plot([k[0] * 1e3 for k in bad], [k[1] * 1e3 for k in bad], "kx", ms=5,
                     label="infeasible")
