@@ -474,3 +474,32 @@ def test_parameter_validation():
         Tuning(kp=10.0, kv=1.0, ki=1.0, delay_steps=2)
     with pytest.raises(ParameterError, match="kv"):
         Tuning(kp=10.0, kv=0.0, ki=1.0)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1),
+       name=st.sampled_from(["NX430 EAF", "FFA 20-80", "NX210 EAF", "FFA 14-50"]),
+       ratio=st.floats(0.0, 8.0), delay=st.sampled_from([0, 1]))
+def test_step_fast_equals_step_bit_for_bit(seed, name, ratio, delay):
+    # Random references and loads large enough to hit the torque, voltage and speed limits
+    # and to reverse the power flow.
+    rng = np.random.default_rng(seed)
+    motor = CAT[name]
+    tr = transmission_of(motor)
+    load = load_for_ratio(motor, ratio)
+    tuning = dataclasses.replace(default_tuning(motor, tr, load), delay_steps=delay)
+    a, b = AxisDrive(motor, tr, load, tuning=tuning), AxisDrive(motor, tr, load, tuning=tuning)
+    n = a.model.n
+    hold = float(rng.normal(0, motor.rated_torque * n))
+    a.reset(0.1, hold)
+    b.reset(0.1, hold)
+    q = 0.1
+    for _ in range(300):
+        dq = float(rng.normal(0, 1.5 * motor.max_speed / n))
+        q += dq * a.dt
+        ddq = float(rng.normal(0, 50.0))
+        f = float(rng.normal(0, 2 * motor.peak_torque * n))
+        o = a.step(q, dq, ddq, f)
+        fq, fdq, fddq, fv = b.step_fast(q, dq, ddq, f)
+        assert (o.q, o.dq, o.ddq, o.voltage) == (fq, fdq, fddq, fv)
+        assert a.state == b.state

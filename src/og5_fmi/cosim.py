@@ -439,8 +439,8 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
                 saved = [d.state for d in drives]
                 pq, pdq, pddq = [0.0] * 5, [0.0] * 5, [0.0] * 5
                 for i, d in enumerate(drives):
-                    o = d.step(q_ref[i], dq_ref[i], ddq_ref[i], f[i])
-                    pq[i], pdq[i], pddq[i] = o.q, o.dq, o.ddq
+                    pq[i], pdq[i], pddq[i], _ = d.step_fast(q_ref[i], dq_ref[i], ddq_ref[i],
+                                                            f[i])
                     d.restore(saved[i])
                 mech.set_real(ins, fk(pq, pdq, pddq, L) + tool)
                 yp = mech.get_real(outs)
@@ -448,9 +448,8 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
                     f[i] = 0.5 * (f[i] + yp[_Q_IDX[i]] - lumped[i] * pddq[i])
             mech.do_step(dt)
             for i, d in enumerate(drives):
-                out = d.step(q_ref[i], dq_ref[i], ddq_ref[i], f[i])
-                buf[k, 1 + i * nc + 8] = out.voltage
-                q[i], dq[i], ddq[i] = out.q, out.dq, out.ddq
+                q[i], dq[i], ddq[i], row[1 + i * nc + 8] = d.step_fast(
+                    q_ref[i], dq_ref[i], ddq_ref[i], f[i])
             src.step(dt)
             k_done = k + 1
             if progress is not None and k % 100 == 0:

@@ -853,6 +853,7 @@ class AxisDrive:
         if tuning is None:
             tuning = default_tuning(motor, tr, load_inertia, dt)
         self.model = DriveModel(motor, tr, float(load_inertia), float(dt), tuning)
+        self._fast = None  # constants of step_fast, filled on first use
         self.reset(0.0)
 
     @property
@@ -923,6 +924,83 @@ class AxisDrive:
             th1 / n, w1 / n, ddq, w1, tq1, tq1 / kt, m.voltage(w1, tq1, u), u,
             m.load_inertia * ddq + load_effort, smp.saturated_torque, smp.saturated_voltage,
             smp.saturated_speed, mode == BACKDRIVING)
+
+    def step_fast(self, q_ref: float, dq_ref: float, ddq_ref: float,
+                  load_effort: float) -> tuple[float, float, float, float]:
+        """:meth:`step` for a master's inner loop: the same arithmetic in the same order,
+        inlined, returning only ``(q, dq, ddq, voltage)`` at the end of the step (about
+        2.5x faster; the tests check it equals :meth:`step` to the last bit)."""
+        m = self.model
+        c = self._fast
+        if c is None:
+            t = m.tuning
+            mot = m.motor
+            c = self._fast = (
+                m.n, t.kp, t.velocity_ff, m.speed_max, t.torque_ff, m.b, t.kv,
+                mot.torque_constant, mot.bus_voltage, mot.resistance, m.torque_max,
+                t.ki * m.dt, t.delay_steps, m.j_mt, m.load_inertia, m.eta,
+                m.inertia(MOTORING), m.inertia(BACKDRIVING), mot.inductance, m.tau_i,
+                m.transmission.transition_speed)
+        (n, kp, vff, w_max, tff, b, kv, kt, vbus, res, t_max, ki_dt, delay, j_mt, m_load,
+         eta, j_mot, j_back, ind, tau_i, w_t) = c
+        th, w, tq = self.theta, self.omega, self.torque
+        integ = self.integrator
+        # control (DriveModel.control)
+        w_ref = n * dq_ref
+        w_cmd = kp * (n * q_ref - th) + vff * w_ref
+        if w_cmd > w_max:
+            w_cmd = w_max
+        elif w_cmd < -w_max:
+            w_cmd = -w_max
+        e = w_cmd - w
+        jff = j_back if dq_ref * ddq_ref < 0 else j_mot
+        u_c = kv * e + integ + tff * (jff * n * ddq_ref + b * w_ref)
+        v_hi = kt * (vbus - kt * w) / res
+        v_lo = kt * (-vbus - kt * w) / res
+        hi = min(t_max, v_hi)
+        lo = max(-t_max, v_lo)
+        if u_c > hi:
+            u_c, windup = hi, e > 0
+        elif u_c < lo:
+            u_c, windup = lo, e < 0
+        else:
+            windup = False
+        self.integrator = integ if windup else integ + ki_dt * e
+        # sample (DriveModel.sample, kappa_at)
+        u = self.u_prev if delay else u_c
+        self.u_prev = u_c
+        if eta == 1.0:
+            kappa = 1.0
+        else:
+            sign_f = (m_load / n) * (tq - b * w) + load_effort * j_mt
+            x = w / w_t
+            if sign_f < 0:
+                x = -x
+            elif sign_f == 0:
+                x = 1.0
+            x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+            kappa = 0.5 * (1.0 / eta + eta) + 0.5 * (1.0 / eta - eta) * x
+        tau_l = kappa * load_effort / n
+        (a0, a1, a2), (b0, b1, b2) = m.discrete(kappa)
+        r_kt = res / kt
+        w_free = a1[0] * th + a1[1] * w + a1[2] * tq + b1[1] * tau_l
+        t_free = a2[0] * th + a2[1] * w + a2[2] * tq + b2[1] * tau_l
+        v_free = r_kt * t_free + kt * w_free
+        v_u = r_kt * b2[0] + kt * b1[0]
+        u_hi = (vbus - v_free) / v_u
+        u_lo = (-vbus - v_free) / v_u
+        if u > u_hi:
+            u = u_hi
+        elif u < u_lo:
+            u = u_lo
+        # step
+        th1 = a0[0] * th + a0[1] * w + a0[2] * tq + b0[0] * u + b0[1] * tau_l
+        w1 = a1[0] * th + a1[1] * w + a1[2] * tq + b1[0] * u + b1[1] * tau_l
+        tq1 = a2[0] * th + a2[1] * w + a2[2] * tq + b2[0] * u + b2[1] * tau_l
+        self.theta, self.omega, self.torque = th1, w1, tq1
+        acc = (tq1 - b * w1 - tau_l) / (j_mt + kappa * m_load / n**2)
+        volt = (res * tq1 / kt + ind * (u - tq1) / (tau_i * kt) + kt * w1)
+        return th1 / n, w1 / n, acc / n, volt
 
     def margins(self) -> dict[str, float]:
         """Stability margins of the velocity and position loops, see :meth:`DriveModel.margins`."""
