@@ -156,3 +156,16 @@ def test_cli_study_with_config_file(tmp_path, fmus, capsys):
     text = capsys.readouterr().out
     assert "verdict:" in text and "tightest" in text
     assert main(["study", "--config", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_csv_tool_path_case_prepares(tmp_path, fmus):
+    from og5_fmi.trajectory import ToolPath, paper_case
+
+    s = paper_case("traj1-phi90").sample(n=400)
+    lines = ["t,p_x,p_y,p_z,v_x,v_y,v_z"] + [
+        ",".join(f"{x:.17g}" for x in (s.t[k], *s.p[k], *s.v[k])) for k in range(len(s))]
+    (tmp_path / "path.csv").write_text("\n".join(lines) + "\n")
+    (tmp_path / "study.toml").write_text('[[case]]\nname = "cam"\ncsv = "path.csv"\n')
+    prep = prepare(load_config(tmp_path / "study.toml"), fmus["Og5InverseDynamics"])
+    assert isinstance(prep.trajectories["cam"], ToolPath)
+    assert prep.trajectories["cam"].duration == pytest.approx(s.t[-1])

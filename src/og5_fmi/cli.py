@@ -195,6 +195,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Og5Error as exc:
         print(f"og5: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into e.g. `head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":
