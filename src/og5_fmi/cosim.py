@@ -380,6 +380,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
            if source == "fmu" else _ArraySource(trajectory, times, machine.geometry))
     mech = FmuInstance(fmu_path, "mechanism", start_values=params)
     ins, outs = mech.refs(_INPUTS), mech.refs(_OUTPUTS)
+    efforts = mech.refs(["F_1", "F_2", "F_3", "T_1", "T_2"])  # all the loop reads per step
     cols = _column_names()
     buf = np.zeros((n, len(cols)))
     k_done = 0
@@ -409,7 +410,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
             mech.time = t
             q_ref, dq_ref, ddq_ref = src.reference(k, L)
             mech.set_real(ins, fk(q, dq, ddq, L) + tool)
-            y = mech.get_real(outs)
+            y = mech.get_real(efforts)
             row = buf[k]
             row[0] = t
             f = [0.0] * 5
@@ -421,7 +422,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
                         f"{abs(err):.3g} > {divergence_limit} ({coupling} coupling)",
                         t, "master", JOINTS[i], _partial(buf, k, cols))
                 d = drives[i]
-                Q = y[_Q_IDX[i]]
+                Q = y[i]
                 base = 1 + i * nc
                 row[base + 0] = q_ref[i]
                 row[base + 1] = q[i]
@@ -443,9 +444,9 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
                                                             f[i])
                     d.restore(saved[i])
                 mech.set_real(ins, fk(pq, pdq, pddq, L) + tool)
-                yp = mech.get_real(outs)
+                yp = mech.get_real(efforts)
                 for i in range(5):
-                    f[i] = 0.5 * (f[i] + yp[_Q_IDX[i]] - lumped[i] * pddq[i])
+                    f[i] = 0.5 * (f[i] + yp[i] - lumped[i] * pddq[i])
             mech.do_step(dt)
             for i, d in enumerate(drives):
                 q[i], dq[i], ddq[i], row[1 + i * nc + 8] = d.step_fast(
