@@ -144,3 +144,24 @@ def test_bad_arguments(fmu, machine):
         run_cosim(tr, machine, motors=[], fmu_path=fmu)
     with pytest.raises(Exception, match="not found"):
         run_cosim(tr, machine, fmu_path="/nonexistent.fmu")
+
+
+@pytest.mark.parametrize("corrector", [True, False])
+def test_compiled_loop_equals_python_loop(fmu, machine, corrector):
+    tr = paper_case("traj1-phi45", law=SMOOTH)
+    a = run_cosim(tr, machine, fmu_path=fmu, corrector=corrector, compiled=False)
+    b = run_cosim(tr, machine, fmu_path=fmu, corrector=corrector, compiled=True)
+    x = a.data.view((float, len(a.data.dtype.names)))
+    y = b.data.view((float, len(b.data.dtype.names)))
+    np.testing.assert_allclose(y, x, rtol=1e-10, atol=1e-12)
+
+
+def test_fmu_error_in_the_python_loop_too(fmu, machine):
+    m = replace(machine, geometry=replace(machine.geometry, wrist_range=math.radians(45)))
+    tr = Trajectory("traj1", phi=math.pi / 2, delta_start=math.pi / 2,
+                    delta_end=5 * math.pi / 6, centre=machine.geometry.dr, law=SMOOTH)
+    with pytest.raises(CosimError) as e1:
+        run_cosim(tr, m, fmu_path=fmu, compiled=False)
+    with pytest.raises(CosimError) as e2:
+        run_cosim(tr, m, fmu_path=fmu, compiled=True)
+    assert e1.value.time == e2.value.time and len(e1.value.partial.t) == len(e2.value.partial.t)

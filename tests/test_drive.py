@@ -503,3 +503,53 @@ def test_step_fast_equals_step_bit_for_bit(seed, name, ratio, delay):
         fq, fdq, fddq, fv = b.step_fast(q, dq, ddq, f)
         assert (o.q, o.dq, o.ddq, o.voltage) == (fq, fdq, fddq, fv)
         assert a.state == b.state
+
+
+def test_compiled_drive_bank_equals_step_fast_bit_for_bit(tmp_path):
+    import ctypes
+
+    from og5_fmi.drive import DriveBank, loop_library_sources
+    from og5_fmi.native import compile_shared
+
+    lib = ctypes.CDLL(str(compile_shared(loop_library_sources(),
+                                         ["og5_drives.c", "og5_task_row.c"],
+                                         tmp_path / "loop.so")))
+    lib.og5_drive_size.restype = ctypes.c_size_t
+    rng = np.random.default_rng(7)
+    names = ["NX430 EAF", "NX210 EAF", "NX620 EAF", "FFA 20-80", "FFA 14-50"]
+    ref_drives, c_drives = [], []
+    for name in names:
+        motor = CAT[name]
+        tr = transmission_of(motor)
+        load = load_for_ratio(motor, float(rng.uniform(0, 5)))
+        for group in (ref_drives, c_drives):
+            d = AxisDrive(motor, tr, load)
+            d.reset(0.1, float(motor.rated_torque * tr_ratio(tr)))
+            group.append(d)
+    bank = DriveBank(c_drives, lib)
+    m = len(names)
+    for _ in range(400):
+        refs = rng.normal(0, 1, (3, m)) * [[0.05], [0.5], [20.0]]
+        load = rng.normal(0, 1, m) * [2 * CAT[n].peak_torque * tr_ratio(transmission_of(CAT[n]))
+                                      for n in names]
+        for k in range(3 * m):
+            bank.refs[k] = float(refs.ravel()[k])
+        for k in range(m):
+            bank.load[k] = float(load[k])
+        commit = bool(rng.integers(0, 4))  # some predictor steps that must not change state
+        bank.step(commit)
+        for i, d in enumerate(ref_drives):
+            saved = d.state
+            got = d.step_fast(refs[0, i], refs[1, i], refs[2, i], load[i])
+            assert tuple(bank.out[4 * i:4 * i + 4]) == got
+            if not commit:
+                d.restore(saved)
+    bank.sync_back()
+    for a, b in zip(ref_drives, c_drives, strict=True):
+        assert a.state == b.state
+
+
+def tr_ratio(tr):
+    from og5_fmi.drive import as_transmission
+
+    return as_transmission(tr).ratio

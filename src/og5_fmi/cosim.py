@@ -32,6 +32,11 @@ mid-step was as accurate but halved the stable range, and went unstable with sma
 ``coupling="naive"`` (load_inertia = 0, the whole effort fed back) is kept to show the
 difference; it diverges at 1 kHz once the reflected load inertia exceeds the motor side's.
 
+The inner loop runs the drives (:class:`~og5_fmi.drive.DriveBank`, bit-for-bit
+:meth:`~og5_fmi.drive.AxisDrive.step_fast`) and the forward kinematics as compiled C and
+calls the FMU through preallocated ctypes buffers when gcc is available (``compiled``);
+the pure-Python loop does the same in the same order.
+
 Results: :class:`CosimResult`, per step and axis the reference and actual position,
 tracking error, joint rate and acceleration, motor speed, torque, current, voltage and the
 load effort (the FMU's Q), as a structured array, CSV and plot. An FMU error mid-run raises
@@ -312,7 +317,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
               catalog: Catalog | None = None, tunings=None, screw=None,
               divergence_limit: float = 0.05, progress=None,
               f_tool: Sequence[float] = (0.0, 0.0, 0.0),
-              corrector: bool = True,
+              corrector: bool = True, compiled: bool | None = None,
               trajectory_fmu: str | Path | None = None) -> CosimResult:
     """Run the closed loop over a trajectory.
 
@@ -350,6 +355,11 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         step and stable for an explicit inertial loop gain up to 2 (the plain scheme: up to
         1), at the cost of a second FMU evaluation and drive step. False: the remainder at
         t_k is held (first order; faster).
+    compiled : bool, optional
+        Step the drives and the forward kinematics in compiled C
+        (:class:`~og5_fmi.drive.DriveBank`, bit-for-bit the Python drive step) with the
+        FMU called through preallocated ctypes buffers; None (default): when gcc is
+        available. False: the pure-Python loop.
 
     Returns
     -------
@@ -404,7 +414,15 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         if corrector not in (True, False):
             raise Og5Error(f"corrector must be True or False, got {corrector!r}")
         nc = len(CHANNELS)
+        lib = _loop_library() if compiled is not False else None
+        if compiled and lib is None:
+            raise Og5Error("compiled=True but the compiled loop is unavailable (no gcc)")
         t0 = _time.perf_counter()
+        if lib is not None:
+            k_done = _compiled_loop(lib, n, dt, L, src, mech, drives, lumped, corrector,
+                                    tool, buf, divergence_limit, coupling, cols, progress,
+                                    q0)
+            n = 0  # the Python loop below has nothing left to do
         for k in range(n):
             t = k * dt
             mech.time = t
@@ -457,6 +475,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
                 progress(k, n)
         wall = _time.perf_counter() - t0
     except FmuCallError as exc:
+        k_done = getattr(exc, "k_done", k_done)
         msg = exc.log[-1].message if exc.log else str(exc)
         errors = [r.message for r in exc.log if r.status == "Error"]
         msg = errors[-1] if errors else msg
@@ -469,6 +488,112 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         src.free()
     return CosimResult(_structured(buf, cols), tuple(m.name for m in motors), dt, coupling,
                        tuple(lumped), wall, fmu_path.name)
+
+
+_LOOP_LIB: list = []
+
+
+def _loop_library():
+    """The compiled inner loop (drive bank + forward kinematics), built once per process;
+    None if no C compiler is available."""
+    if _LOOP_LIB:
+        return _LOOP_LIB[0]
+    import ctypes
+    import os
+    import shutil
+    import tempfile
+
+    from og5_fmi.drive import loop_library_sources
+    from og5_fmi.native import compile_shared
+
+    lib = None
+    if shutil.which(os.environ.get("CC", "gcc")):
+        tmp = tempfile.mkdtemp(prefix="og5_loop_")
+        path = compile_shared(loop_library_sources(), ["og5_drives.c", "og5_task_row.c"],
+                              Path(tmp) / f"og5_loop_{os.getpid()}.so")
+        lib = ctypes.CDLL(str(path))
+        lib.og5_drive_size.restype = ctypes.c_size_t
+        lib.og5_task_row.restype = None
+        lib.og5_task_row.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_double, ctypes.c_void_p]
+    _LOOP_LIB.append(lib)
+    return lib
+
+
+def _compiled_loop(lib, n, dt, L, src, mech, drives, lumped, corrector, tool, buf,
+                   divergence_limit, coupling, cols, progress, q0) -> int:
+    """The master loop of :func:`run_cosim` with the drives and the forward kinematics in
+    C; same semantics and order of operations as the Python loop. Returns the steps done."""
+    import ctypes
+
+    from og5_fmi.drive import DriveBank
+
+    bank = DriveBank(drives, lib)
+    slots = bank.bank
+    vr_in, u_in = mech.buffers(_INPUTS)
+    vr_q, y_q = mech.buffers(["F_1", "F_2", "F_3", "T_1", "T_2"])
+    u_in[18], u_in[19], u_in[20] = tool
+    dbl5 = ctypes.c_double * 5
+    qv, dqv, ddqv = dbl5(*q0), dbl5(), dbl5()
+    pqv, pdqv, pddqv = dbl5(), dbl5(), dbl5()
+    task = lib.og5_task_row
+    refs, load, out = bank.refs, bank.load, bank.out
+    inv_kt = [1.0 / d.model.motor.torque_constant for d in drives]
+    nc = len(CHANNELS)
+    k_done = 0
+    try:
+        for k in range(n):
+            t = k * dt
+            mech.time = t
+            q_ref, dq_ref, ddq_ref = src.reference(k, L)
+            refs[0:5] = q_ref
+            refs[5:10] = dq_ref
+            refs[10:15] = ddq_ref
+            task(qv, dqv, ddqv, L, u_in)
+            mech.set_buffer(vr_in, u_in)
+            mech.get_buffer(vr_q, y_q)
+            row = buf[k]
+            row[0] = t
+            q, dq, ddq, y = qv[:], dqv[:], ddqv[:], y_q[:]
+            for i in range(5):
+                err = q_ref[i] - q[i]
+                if not abs(err) <= divergence_limit:
+                    raise CosimError(
+                        f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[i]} error| = "
+                        f"{abs(err):.3g} > {divergence_limit} ({coupling} coupling)",
+                        t, "master", JOINTS[i], _partial(buf, k, cols))
+                sl = slots[i]
+                base = 1 + i * nc
+                row[base:base + 8] = (q_ref[i], q[i], err, dq[i], ddq[i], sl.w, sl.tq,
+                                      sl.tq * inv_kt[i])
+                row[base + 9] = y[i]
+                load[i] = y[i] - lumped[i] * ddq[i]
+            if corrector:
+                f0 = load[:]
+                bank.step(False)
+                o = out[:]
+                pqv[:], pdqv[:], pddqv[:] = o[0::4], o[1::4], o[2::4]
+                task(pqv, pdqv, pddqv, L, u_in)
+                mech.set_buffer(vr_in, u_in)
+                mech.get_buffer(vr_q, y_q)
+                yp, pddq = y_q[:], o[2::4]
+                for i in range(5):
+                    load[i] = 0.5 * (f0[i] + yp[i] - lumped[i] * pddq[i])
+            mech.do_step(dt)
+            bank.step(True)
+            o = out[:]
+            qv[:], dqv[:], ddqv[:] = o[0::4], o[1::4], o[2::4]
+            for i in range(5):
+                row[1 + i * nc + 8] = o[4 * i + 3]
+            src.step(dt)
+            k_done = k + 1
+            if progress is not None and k % 100 == 0:
+                progress(k, n)
+    except FmuCallError as exc:
+        exc.k_done = k_done
+        raise
+    finally:
+        bank.sync_back()
+    return k_done
 
 
 def _structured(buf: np.ndarray, cols: list[str]) -> np.ndarray:

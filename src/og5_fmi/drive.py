@@ -925,22 +925,27 @@ class AxisDrive:
             m.load_inertia * ddq + load_effort, smp.saturated_torque, smp.saturated_voltage,
             smp.saturated_speed, mode == BACKDRIVING)
 
+    def fast_constants(self) -> tuple:
+        """The constants :meth:`step_fast` (and :class:`DriveBank`) work with (cached)."""
+        if self._fast is None:
+            m = self.model
+            t = m.tuning
+            mot = m.motor
+            self._fast = (
+                m.n, t.kp, t.velocity_ff, m.speed_max, t.torque_ff, m.b, t.kv,
+                mot.torque_constant, mot.bus_voltage, mot.resistance, m.torque_max,
+                t.ki * m.dt, t.delay_steps, m.j_mt, m.load_inertia, m.eta,
+                m.inertia(MOTORING), m.inertia(BACKDRIVING), mot.inductance, m.tau_i,
+                m.transmission.transition_speed)
+        return self._fast
+
     def step_fast(self, q_ref: float, dq_ref: float, ddq_ref: float,
                   load_effort: float) -> tuple[float, float, float, float]:
         """:meth:`step` for a master's inner loop: the same arithmetic in the same order,
         inlined, returning only ``(q, dq, ddq, voltage)`` at the end of the step (about
         2.5x faster; the tests check it equals :meth:`step` to the last bit)."""
         m = self.model
-        c = self._fast
-        if c is None:
-            t = m.tuning
-            mot = m.motor
-            c = self._fast = (
-                m.n, t.kp, t.velocity_ff, m.speed_max, t.torque_ff, m.b, t.kv,
-                mot.torque_constant, mot.bus_voltage, mot.resistance, m.torque_max,
-                t.ki * m.dt, t.delay_steps, m.j_mt, m.load_inertia, m.eta,
-                m.inertia(MOTORING), m.inertia(BACKDRIVING), mot.inductance, m.tau_i,
-                m.transmission.transition_speed)
+        c = self._fast or self.fast_constants()
         (n, kp, vff, w_max, tff, b, kv, kt, vbus, res, t_max, ki_dt, delay, j_mt, m_load,
          eta, j_mot, j_back, ind, tau_i, w_t) = c
         th, w, tq = self.theta, self.omega, self.torque
@@ -1057,3 +1062,84 @@ __all__ = [
     "DriveModel", "DriveOutput", "SampleResult", "Transmission", "Tuning", "TuningRule",
     "as_transmission", "default_tuning", "drive_for_axis", "drive_rhs",
 ]
+
+
+# --------------------------------------------------------------------------- compiled bank
+
+_BANK_FIELDS = ("n", "kp", "vff", "w_max", "tff", "b", "kv", "kt", "vbus", "res", "t_max",
+                "ki_dt", "delay", "j_mt", "m_load", "eta", "j_mot", "j_back", "ind", "tau_i",
+                "w_t", "dt", "e_a", "th", "w", "tq", "integ", "u_prev", "k_last")
+
+
+def loop_library_sources() -> dict[str, str]:
+    """C sources of the co-simulation master's compiled inner loop: the drive step
+    (``csrc/og5_drives.c``, :meth:`AxisDrive.step_fast` in C) and the generated forward
+    kinematics (:func:`og5_fmi.codegen.task_row_c_source`)."""
+    from pathlib import Path
+
+    from og5_fmi.codegen import task_row_c_source
+
+    here = Path(__file__).resolve().parent / "csrc"
+    return {"og5_drives.c": (here / "og5_drives.c").read_text(),
+            "og5_task_row.c": task_row_c_source()}
+
+
+class DriveBank:
+    """Several :class:`AxisDrive` stepped together by compiled C (one call per step).
+
+    Bit-for-bit the arithmetic of :meth:`AxisDrive.step_fast` (tested); built from the
+    drives' constants and current state (:meth:`sync_back` writes the state back).
+
+    Parameters
+    ----------
+    drives : sequence of AxisDrive
+    library : ctypes.CDLL
+        A library compiled from :func:`loop_library_sources`.
+    """
+
+    def __init__(self, drives, library):
+        import ctypes
+
+        class _Drive(ctypes.Structure):
+            _fields_ = ([(f, ctypes.c_double) for f in _BANK_FIELDS]
+                        + [("ad", ctypes.c_double * 9), ("bd", ctypes.c_double * 6),
+                           ("has_cache", ctypes.c_int)])
+
+        lib = library
+        if lib.og5_drive_size() != ctypes.sizeof(_Drive):
+            raise RuntimeError("og5_drives.c and DriveBank disagree on the struct layout")
+        self.drives = list(drives)
+        m = len(self.drives)
+        self.size = m
+        self.bank = (_Drive * m)()
+        for slot, d in zip(self.bank, self.drives, strict=True):
+            (slot.n, slot.kp, slot.vff, slot.w_max, slot.tff, slot.b, slot.kv, slot.kt,
+             slot.vbus, slot.res, slot.t_max, slot.ki_dt, delay, slot.j_mt, slot.m_load,
+             slot.eta, slot.j_mot, slot.j_back, slot.ind, slot.tau_i, slot.w_t) = (
+                d.fast_constants())
+            slot.delay = float(delay)
+            slot.dt = d.model.dt
+            slot.e_a = d.model._e_a
+            slot.th, slot.w, slot.tq, slot.integ, slot.u_prev = d.state
+            slot.has_cache = 0
+        fn = lib.og5_drives_step
+        fn.restype = None
+        fn.argtypes = [ctypes.c_size_t, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                       ctypes.c_void_p, ctypes.c_int]
+        self._fn = fn
+        self.refs = (ctypes.c_double * (3 * m))()
+        self.load = (ctypes.c_double * m)()
+        self.out = (ctypes.c_double * (4 * m))()
+        self._args = (m, ctypes.addressof(self.bank), ctypes.addressof(self.refs),
+                      ctypes.addressof(self.load), ctypes.addressof(self.out))
+
+    def step(self, commit: bool = True):
+        """Step every drive with ``refs`` (q_ref, dq_ref, ddq_ref blocks) and ``load``;
+        results in ``out`` (q, dq, ddq, voltage per drive). ``commit=False``: a
+        predictor step that leaves the state unchanged."""
+        self._fn(*self._args, 1 if commit else 0)
+
+    def sync_back(self) -> None:
+        """Write the bank's state into the Python drives."""
+        for slot, d in zip(self.bank, self.drives, strict=True):
+            d.restore((slot.th, slot.w, slot.tq, slot.integ, slot.u_prev))

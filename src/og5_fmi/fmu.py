@@ -169,6 +169,24 @@ class FmuInstance:
         """Get Reals by value reference (the per-step path)."""
         return self._call("fmi2GetReal", self._fmu.getReal, refs)
 
+    def buffers(self, names: Sequence[str]):
+        """Preallocated ctypes (value references, values) for :meth:`set_buffer` /
+        :meth:`get_buffer`: the per-step path without fmpy's list conversions."""
+        import ctypes
+
+        refs = self.refs(names)
+        return (ctypes.c_uint * len(refs))(*refs), (ctypes.c_double * len(refs))()
+
+    def set_buffer(self, vr, values) -> None:
+        """``fmi2SetReal`` from ctypes arrays (see :meth:`buffers`)."""
+        self._call("fmi2SetReal", self._fmu.fmi2SetReal, self._fmu.component, vr, len(vr),
+                   values)
+
+    def get_buffer(self, vr, values) -> None:
+        """``fmi2GetReal`` into a ctypes array (see :meth:`buffers`)."""
+        self._call("fmi2GetReal", self._fmu.fmi2GetReal, self._fmu.component, vr, len(vr),
+                   values)
+
     def get(self, names: Sequence[str]) -> dict[str, float]:
         """Get Reals by name."""
         return dict(zip(names, self.get_real(self.refs(names)), strict=True))
