@@ -435,10 +435,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
             for i in range(5):
                 err = q_ref[i] - q[i]
                 if not abs(err) <= divergence_limit:
-                    raise CosimError(
-                        f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[i]} error| = "
-                        f"{abs(err):.3g} > {divergence_limit} ({coupling} coupling)",
-                        t, "master", JOINTS[i], _partial(buf, k, cols))
+                    raise _diverged(t, i, err, divergence_limit, coupling, buf, k, cols)
                 d = drives[i]
                 Q = y[i]
                 base = 1 + i * nc
@@ -488,6 +485,12 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         src.free()
     return CosimResult(_structured(buf, cols), tuple(m.name for m in motors), dt, coupling,
                        tuple(lumped), wall, fmu_path.name)
+
+
+def _diverged(t, i, err, limit, coupling, buf, k, cols) -> CosimError:
+    return CosimError(f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[i]} error| = "
+                      f"{abs(err):.3g} > {limit} ({coupling} coupling)",
+                      t, "master", JOINTS[i], _partial(buf, k, cols))
 
 
 _LOOP_LIB: list = []
@@ -557,10 +560,7 @@ def _compiled_loop(lib, n, dt, L, src, mech, drives, lumped, corrector, tool, bu
             for i in range(5):
                 err = q_ref[i] - q[i]
                 if not abs(err) <= divergence_limit:
-                    raise CosimError(
-                        f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[i]} error| = "
-                        f"{abs(err):.3g} > {divergence_limit} ({coupling} coupling)",
-                        t, "master", JOINTS[i], _partial(buf, k, cols))
+                    raise _diverged(t, i, err, divergence_limit, coupling, buf, k, cols)
                 sl = slots[i]
                 base = 1 + i * nc
                 row[base:base + 8] = (q_ref[i], q[i], err, dq[i], ddq[i], sl.w, sl.tq,
