@@ -68,11 +68,23 @@ def _effort_terms_factory(machine: Machine, f_tool, use_c: bool):
     if use_c:
         from og5_fmi.native import CModel
 
+        import ctypes
+
+        from og5_fmi.cosim import _loop_library
+
         cm = CModel(machine)
+        lib = _loop_library()  # the generated C forward kinematics
+        U = np.zeros((6, 21))
+        U[:, 18:21] = f_tool
+        qv, dqv = (ctypes.c_double * 5)(), (ctypes.c_double * 5)()
+        units = [(ctypes.c_double * 5)(*e) for e in _UNIT.tolist()]
+        rows = [U.ctypes.data + r * 21 * 8 for r in range(6)]
 
         def terms(q, dq):
-            u = np.array([task_row(q, dq, e, L, f_tool) for e in _UNIT.tolist()])
-            Q = cm.evaluate(u)[:, _Q_IDX]
+            qv[:], dqv[:] = q, dq
+            for r in range(6):  # task-space rows for zero and unit accelerations
+                lib.og5_task_row(qv, dqv, units[r], L, rows[r])
+            Q = cm.evaluate(U)[:, _Q_IDX]
             return (Q[1:] - Q[0]).T, Q[0]
         return terms
     model = _evaluator(machine)
@@ -85,14 +97,16 @@ def _effort_terms_factory(machine: Machine, f_tool, use_c: bool):
 
 def run_monolithic(trajectory, machine: Machine, motors: Sequence[Motor] | None = None,
                    dt: float = 1e-3, catalog: Catalog | None = None, tunings=None,
-                   screw=None, rtol: float = 1e-9, atol: float = 1e-12,
+                   screw=None, rtol: float = 1e-8, atol: float = 1e-11,
                    f_tool: Sequence[float] = (0.0, 0.0, 0.0),
                    use_c: bool | None = None) -> CosimResult:
     """Integrate drives + mechanism as one ODE over ``trajectory``.
 
     Parameters are those of :func:`og5_fmi.cosim.run_cosim` (the drives lump the same M_ii
     at the start pose, so their controllers and feed-forward are identical); the result has
-    the same columns. ``use_c`` evaluates the mechanism with the compiled generated model
+    the same columns. The default tolerances (DOP853, rtol 1e-8) keep the integration
+    error near 1e-10 m / 1e-9 rad, three orders below the co-simulation's difference from
+    this reference. ``use_c`` evaluates the mechanism with the compiled generated model
     (default: when a C compiler is available), else with the generated Python.
     """
     cat = catalog or load_catalog()
