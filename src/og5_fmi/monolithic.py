@@ -66,11 +66,10 @@ def _effort_terms_factory(machine: Machine, f_tool, use_c: bool):
     in one batch of the compiled model, or on floats with the generated Python."""
     L = machine.geometry.L
     if use_c:
-        from og5_fmi.native import CModel
-
         import ctypes
 
         from og5_fmi.cosim import _loop_library
+        from og5_fmi.native import CModel
 
         cm = CModel(machine)
         lib = _loop_library()  # the generated C forward kinematics
