@@ -46,6 +46,7 @@ load effort (the FMU's Q), as a structured array, CSV and plot. An FMU error mid
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 import re
@@ -493,14 +494,10 @@ def _diverged(t, i, err, limit, coupling, buf, k, cols) -> CosimError:
                       t, "master", JOINTS[i], _partial(buf, k, cols))
 
 
-_LOOP_LIB: list = []
-
-
+@functools.lru_cache(maxsize=1)
 def _loop_library():
     """The compiled inner loop (drive bank + forward kinematics), built once per process;
     None if no C compiler is available."""
-    if _LOOP_LIB:
-        return _LOOP_LIB[0]
     import ctypes
     import os
     import shutil
@@ -518,7 +515,6 @@ def _loop_library():
         lib.og5_drive_size.restype = ctypes.c_size_t
         lib.og5_task_row.restype = None
         lib.og5_task_row.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_double, ctypes.c_void_p]
-    _LOOP_LIB.append(lib)
     return lib
 
 
