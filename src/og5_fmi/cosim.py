@@ -391,7 +391,6 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
            if source == "fmu" else _ArraySource(trajectory, times, machine.geometry))
     mech = FmuInstance(fmu_path, "mechanism", start_values=params)
     ins, outs = mech.refs(_INPUTS), mech.refs(_OUTPUTS)
-    efforts = mech.refs(["F_1", "F_2", "F_3", "T_1", "T_2"])  # all the loop reads per step
     cols = _column_names()
     buf = np.zeros((n, len(cols)))
     k_done = 0
@@ -407,14 +406,9 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         drives = make_drives(motors, lumped, dt, cat, tunings, screw)
         for i, d in enumerate(drives):
             d.reset(q0[i], static[i])
-        q, dq, ddq = list(q0), list(zero), list(zero)
-        from og5_fmi.codegen import task_row_function
-
-        fk = task_row_function()  # generated straight-line forward kinematics
         tool = tuple(float(x) for x in f_tool)
         if corrector not in (True, False):
             raise Og5Error(f"corrector must be True or False, got {corrector!r}")
-        nc = len(CHANNELS)
         lib = _loop_library() if compiled is not False else None
         if compiled and lib is None:
             raise Og5Error("compiled=True but the compiled loop is unavailable (no gcc)")
@@ -423,7 +417,69 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
             k_done = _compiled_loop(lib, n, dt, L, src, mech, drives, lumped, corrector,
                                     tool, buf, divergence_limit, coupling, cols, progress,
                                     q0)
-            n = 0  # the Python loop below has nothing left to do
+        else:
+            k_done = _python_loop(n, dt, L, src, mech, drives, lumped, corrector, tool, buf,
+                                  divergence_limit, coupling, cols, progress, q0)
+        wall = _time.perf_counter() - t0
+    except FmuCallError as exc:
+        k_done = getattr(exc, "k_done", k_done)
+        msg = exc.log[-1].message if exc.log else str(exc)
+        errors = [r.message for r in exc.log if r.status == "Error"]
+        msg = errors[-1] if errors else msg
+        t_fail = k_done * dt
+        raise CosimError(f"{exc.fmu} failed at t = {t_fail:.6g} s ({exc.call} returned "
+                         f"{exc.status}): {msg}", t_fail, exc.fmu, _variable_in(msg),
+                         _partial(buf, k_done, cols)) from None
+    finally:
+        mech.free()
+        src.free()
+    return CosimResult(_structured(buf, cols), tuple(m.name for m in motors), dt, coupling,
+                       tuple(lumped), wall, fmu_path.name)
+
+
+def _diverged(t, i, err, limit, coupling, buf, k, cols) -> CosimError:
+    return CosimError(f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[i]} error| = "
+                      f"{abs(err):.3g} > {limit} ({coupling} coupling)",
+                      t, "master", JOINTS[i], _partial(buf, k, cols))
+
+
+@functools.lru_cache(maxsize=1)
+def _loop_library():
+    """The compiled inner loop (drive bank + forward kinematics), built once per process;
+    None if no C compiler is available."""
+    import ctypes
+    import os
+    import shutil
+    import tempfile
+
+    from og5_fmi.drive import loop_library_sources
+    from og5_fmi.native import compile_shared
+
+    lib = None
+    if shutil.which(os.environ.get("CC", "gcc")):
+        tmp = tempfile.mkdtemp(prefix="og5_loop_")
+        path = compile_shared(loop_library_sources(), ["og5_drives.c", "og5_task_row.c"],
+                              Path(tmp) / f"og5_loop_{os.getpid()}.so")
+        lib = ctypes.CDLL(str(path))
+        lib.og5_drive_size.restype = ctypes.c_size_t
+        lib.og5_task_row.restype = None
+        lib.og5_task_row.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_double, ctypes.c_void_p]
+    return lib
+
+
+def _python_loop(n, dt, L, src, mech, drives, lumped, corrector, tool, buf,
+                 divergence_limit, coupling, cols, progress, q0) -> int:
+    """The master loop of :func:`run_cosim` in pure Python (no C compiler needed).
+    Returns the steps done; an FMU error carries them as ``k_done``."""
+    from og5_fmi.codegen import task_row_function
+
+    fk = task_row_function()  # generated straight-line forward kinematics
+    ins = mech.refs(_INPUTS)
+    efforts = mech.refs(["F_1", "F_2", "F_3", "T_1", "T_2"])  # all the loop reads per step
+    q, dq, ddq = list(q0), [0.0] * 5, [0.0] * 5
+    nc = len(CHANNELS)
+    k_done = 0
+    try:
         for k in range(n):
             t = k * dt
             mech.time = t
@@ -471,51 +527,10 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
             k_done = k + 1
             if progress is not None and k % 100 == 0:
                 progress(k, n)
-        wall = _time.perf_counter() - t0
     except FmuCallError as exc:
-        k_done = getattr(exc, "k_done", k_done)
-        msg = exc.log[-1].message if exc.log else str(exc)
-        errors = [r.message for r in exc.log if r.status == "Error"]
-        msg = errors[-1] if errors else msg
-        t_fail = k_done * dt
-        raise CosimError(f"{exc.fmu} failed at t = {t_fail:.6g} s ({exc.call} returned "
-                         f"{exc.status}): {msg}", t_fail, exc.fmu, _variable_in(msg),
-                         _partial(buf, k_done, cols)) from None
-    finally:
-        mech.free()
-        src.free()
-    return CosimResult(_structured(buf, cols), tuple(m.name for m in motors), dt, coupling,
-                       tuple(lumped), wall, fmu_path.name)
-
-
-def _diverged(t, i, err, limit, coupling, buf, k, cols) -> CosimError:
-    return CosimError(f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[i]} error| = "
-                      f"{abs(err):.3g} > {limit} ({coupling} coupling)",
-                      t, "master", JOINTS[i], _partial(buf, k, cols))
-
-
-@functools.lru_cache(maxsize=1)
-def _loop_library():
-    """The compiled inner loop (drive bank + forward kinematics), built once per process;
-    None if no C compiler is available."""
-    import ctypes
-    import os
-    import shutil
-    import tempfile
-
-    from og5_fmi.drive import loop_library_sources
-    from og5_fmi.native import compile_shared
-
-    lib = None
-    if shutil.which(os.environ.get("CC", "gcc")):
-        tmp = tempfile.mkdtemp(prefix="og5_loop_")
-        path = compile_shared(loop_library_sources(), ["og5_drives.c", "og5_task_row.c"],
-                              Path(tmp) / f"og5_loop_{os.getpid()}.so")
-        lib = ctypes.CDLL(str(path))
-        lib.og5_drive_size.restype = ctypes.c_size_t
-        lib.og5_task_row.restype = None
-        lib.og5_task_row.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_double, ctypes.c_void_p]
-    return lib
+        exc.k_done = k_done
+        raise
+    return k_done
 
 
 def _compiled_loop(lib, n, dt, L, src, mech, drives, lumped, corrector, tool, buf,

@@ -402,14 +402,8 @@ def inverse_dynamics(samples: TaskSamples, machine: Machine, f_tool=None,
     if backend == "c":
         y = _c_model(machine).evaluate(np.hstack([samples.p, samples.dp, samples.ddp,
                                                   samples.v, samples.dv, samples.ddv, ft]))
-        col = {name: y[:, k] for k, name in enumerate(OUTPUT_NAMES)}
-        q = np.stack([col[j] for j in JOINTS], axis=1)
-        dq = np.stack([col["d" + j] for j in JOINTS], axis=1)
-        ddq = np.stack([col["dd" + j] for j in JOINTS], axis=1)
-        Q = np.stack([col[e] for e in EFFORTS], axis=1)
-        M = (np.stack([col[f"M_{i}{i}"] for i in range(1, 6)], axis=1) if with_mass else None)
-        return DynamicsResult(samples.t, JointSamples(samples.t, q, dq, ddq), Q,
-                              col["E_kin"], col["E_pot"], col["P_mech"], M)
+        return _result(samples.t, {name: y[:, k] for k, name in enumerate(OUTPUT_NAMES)},
+                       with_mass)
     prm = flat_params(machine)
     names = OUTPUT_NAMES if with_mass else OUTPUT_NAMES[:-5]
     res = np.empty((len(names), n))
@@ -423,26 +417,26 @@ def inverse_dynamics(samples: TaskSamples, machine: Machine, f_tool=None,
         )
         for r, name in enumerate(names):
             res[r, sl] = o[name]
-    col = {name: res[r] for r, name in enumerate(names)}
+    return _result(samples.t, {name: res[r] for r, name in enumerate(names)}, with_mass)
+
+
+def _result(t, col: Mapping[str, np.ndarray], with_mass: bool) -> DynamicsResult:
+    """A :class:`DynamicsResult` from output columns by name."""
     q = np.stack([col[j] for j in JOINTS], axis=1)
     dq = np.stack([col["d" + j] for j in JOINTS], axis=1)
     ddq = np.stack([col["dd" + j] for j in JOINTS], axis=1)
     Q = np.stack([col[e] for e in EFFORTS], axis=1)
     M = (np.stack([col[f"M_{i}{i}"] for i in range(1, 6)], axis=1) if with_mass else None)
-    return DynamicsResult(samples.t, JointSamples(samples.t, q, dq, ddq), Q,
-                          col["E_kin"], col["E_pot"], col["P_mech"], M)
+    return DynamicsResult(t, JointSamples(t, q, dq, ddq), Q, col["E_kin"], col["E_pot"],
+                          col["P_mech"], M)
 
 
 @functools.lru_cache(maxsize=8)
-def _c_model_cached(key):
-    from og5_fmi.native import CModel
-
-    return CModel(key[1])
-
-
 def _c_model(machine: Machine):
     """The compiled model for ``machine`` (cached: one compile per parameter set)."""
-    return _c_model_cached((tuple(sorted(flat_params(machine).items())), machine))
+    from og5_fmi.native import CModel
+
+    return CModel(machine)
 
 
 # ============================================================== joint space

@@ -96,6 +96,10 @@ class FmuInstance:
         finally:
             sys.path[:] = saved_path
         self._freed = False
+        self._initialize(start_values, start_time)
+
+    def _initialize(self, start_values: dict | None, start_time: float) -> None:
+        """Setup experiment, set start values in initialization mode, leave it."""
         self.time = start_time
         self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)
         self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
@@ -216,12 +220,7 @@ class FmuInstance:
     def reset(self, start_values: dict | None = None, start_time: float = 0.0) -> None:
         """``fmi2Reset`` and initialize again."""
         self._call("fmi2Reset", self._fmu.reset)
-        self.time = start_time
-        self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)
-        self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
-        if start_values:
-            self.set(start_values)
-        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        self._initialize(start_values, start_time)
 
     def free(self) -> None:
         """Terminate and free the instance (and the extracted folder if owned)."""

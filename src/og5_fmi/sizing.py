@@ -416,19 +416,24 @@ def _where(t: np.ndarray, i: int) -> str:
     return f"t = {float(t[i]):.6g} s"
 
 
-def rms(t: np.ndarray, x: np.ndarray) -> float:
+def rms(t: np.ndarray, x: np.ndarray) -> float | np.ndarray:
     """RMS of the piecewise-linear signal x(t) over [t[0], t[-1]] (exact per segment).
 
     Parameters
     ----------
     t : ndarray, shape (N,)
         Non-decreasing times [s] with ``t[-1] > t[0]``.
-    x : ndarray, shape (N,)
-        Samples.
+    x : ndarray, shape (..., N)
+        Samples (the last axis is time; leading axes are independent signals).
+
+    Returns
+    -------
+    float for 1-D ``x``, else ndarray of shape ``x.shape[:-1]``.
     """
     h = np.diff(t)
-    a, b = x[:-1], x[1:]
-    return math.sqrt(float(np.sum(h * (a * a + a * b + b * b)) / 3.0) / float(t[-1] - t[0]))
+    a, b = x[..., :-1], x[..., 1:]
+    out = np.sqrt(np.sum(h * (a * a + a * b + b * b), axis=-1) / 3.0 / float(t[-1] - t[0]))
+    return float(out) if np.ndim(out) == 0 else out
 
 
 def check_peak_torque(cycle: DutyCycle, motor: Motor, allowed: float = 100.0) -> Check:

@@ -96,6 +96,7 @@ from og5_fmi.errors import Og5Error
 from og5_fmi.kinematics import SINGULAR_TOL, UNIT_TOL
 from og5_fmi.ops import add, cross, scale
 from og5_fmi.params import WRIST_BODIES, Machine, default_machine_file, load_machine
+from og5_fmi.sizing import rms
 from og5_fmi.trajectory import PAPER_CASES, MotionLaw, TaskSamples, Trajectory, paper_case
 
 SCHEMA_VERSION = 1
@@ -540,13 +541,6 @@ def _trapz(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return 0.5 * ((y[..., 1:] + y[..., :-1]) * h).sum(axis=-1)
 
 
-def _rms(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """RMS of piecewise-linear signals y (..., N), exact per segment (sizing.rms)."""
-    h = np.diff(t)
-    a, b = y[..., :-1], y[..., 1:]
-    return np.sqrt((h * (a * a + a * b + b * b)).sum(axis=-1) / 3.0 / (t[-1] - t[0]))
-
-
 def shaking_force(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, p_ddot: np.ndarray,
                   v: np.ndarray, dv: np.ndarray, ddv: np.ndarray,
                   machine: Machine) -> np.ndarray:
@@ -616,10 +610,10 @@ def _placement_metrics(t: np.ndarray, dyn: Mapping[str, np.ndarray],
     dq = dyn["dq"].reshape(-1, n, 5).transpose(0, 2, 1)
     out: dict[str, np.ndarray] = {}
     peak = np.abs(Q).max(axis=2)
-    rms = _rms(t, Q)
+    rms_q = rms(t, Q)
     for i in range(5):
         out[f"peak_{i + 1}"] = peak[:, i]
-        out[f"rms_{i + 1}"] = rms[:, i]
+        out[f"rms_{i + 1}"] = rms_q[:, i]
     out["peak_force"] = peak[:, :3].max(axis=1)
     out["peak_torque"] = peak[:, 3:].max(axis=1)
     power = Q * dq
@@ -654,7 +648,7 @@ def axis_utilisation(t, dq, ddq, effort, motor: Motor, ratio: float, efficiency:
     torque = j * ratio * ddq + motor.viscous_damping * ratio * dq + kappa * effort / ratio
     speed = np.abs(ratio * dq).max(axis=-1)
     out = {"peak": 100.0 * np.abs(torque).max(axis=-1) / motor.peak_torque,
-           "rms": 100.0 * _rms(t, torque) / motor.rated_torque,
+           "rms": 100.0 * rms(t, torque) / motor.rated_torque,
            "speed": 100.0 * speed / motor.max_speed}
     if motor.gear is not None:
         out["gear_speed"] = 100.0 * speed / motor.gear.max_input_speed
