@@ -1,13 +1,48 @@
-"""Helpers shared by the FMU test modules (test_fmu, test_native)."""
+"""Helpers shared by the test modules (trajectories, FMU rows and checks)."""
 
 import numpy as np
 
 from og5_fmi import contract
+from og5_fmi.errors import TrajectoryError
 from og5_fmi.fmu import FmuInstance
 from og5_fmi.trajectory import SMOOTH, MotionLaw, Trajectory, paper_case
 
 INPUTS = [n for n, _, _ in contract.INPUTS]
 OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
+
+
+def make_traj(**kw):
+    """A Trajectory, or None where the parameters are infeasible (for hypothesis builds)."""
+    try:
+        return Trajectory(**kw)
+    except TrajectoryError:
+        return None
+
+
+def check_state_roundtrip(path, rows, before_reset=None):
+    """Get/set/serialize/deserialize an FMU's state and reset it, asserting that each
+    restores the outputs. ``rows``: at least 5 input rows. ``before_reset(inst, blob)``:
+    extra checks on the live instance with a serialized state ``blob``."""
+    with FmuInstance(path) as inst:
+        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
+        fresh = inst.get_real(outs)
+        inst.set_real(ins, list(rows[1]))
+        inst.do_step(1e-3)
+        y1 = inst.get_real(outs)
+        state = inst.get_state()
+        blob = inst.serialize_state(state)
+        inst.set_real(ins, list(rows[3]))
+        inst.do_step(1e-3)
+        assert inst.get_real(outs) != y1
+        inst.set_state(state)
+        assert inst.get_real(outs) == y1
+        inst.set_real(ins, list(rows[4]))
+        inst.set_state(inst.deserialize_state(blob))
+        assert inst.get_real(outs) == y1
+        if before_reset is not None:
+            before_reset(inst, blob)
+        inst.reset()
+        assert inst.get_real(outs) == fresh
 
 
 def motion_rows(s, f_tool=None):

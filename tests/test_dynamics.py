@@ -3,6 +3,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from fmu_helpers import make_traj
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -10,7 +11,7 @@ from og5_fmi import dynamics as dyn
 from og5_fmi import kinematics as kin
 from og5_fmi.errors import Og5Error, TrajectoryError, UnreachablePoseError, WristRangeError
 from og5_fmi.params import Inertia, RigidBody
-from og5_fmi.trajectory import PAPER_CASES, SMOOTH, MotionLaw, TaskSamples, Trajectory, paper_case
+from og5_fmi.trajectory import PAPER_CASES, SMOOTH, MotionLaw, TaskSamples, paper_case
 
 
 def balance_ok(eb, tol=1e-6):
@@ -25,15 +26,8 @@ def test_energy_balance_paper_cases(case, law, machine):
     assert eb.max_abs_delta_energy > 1.0  # the check is not vacuous
 
 
-def _make_traj(**kw):
-    try:
-        return Trajectory(**kw)
-    except TrajectoryError:
-        return None
-
-
 random_traj = st.builds(
-    _make_traj,
+    make_traj,
     kind=st.sampled_from(["traj1", "traj2"]),
     radius=st.floats(0.05, 0.25),
     speed=st.floats(0.2, 1.5),

@@ -13,6 +13,7 @@ from fmu_helpers import (
     INPUTS,
     OUTPUTS,
     assert_close,
+    check_state_roundtrip,
     motion_rows,
     random_trajectories,
     reference_rows,
@@ -121,26 +122,8 @@ def test_direct_feedthrough_without_step(fmus, machine):
 
 
 def test_state_get_set_serialize_and_reset(fmus, machine):
-    s = paper_case("traj2-gamma45", law=SMOOTH).sample(n=5)
-    rows = motion_rows(s)
-    with FmuInstance(fmus["Og5InverseDynamics"]) as inst:
-        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
-        fresh = inst.get_real(outs)
-        inst.set_real(ins, list(rows[1]))
-        inst.do_step(1e-3)
-        y1 = inst.get_real(outs)
-        state = inst.get_state()
-        blob = inst.serialize_state(state)
-        inst.set_real(ins, list(rows[3]))
-        inst.do_step(1e-3)
-        assert inst.get_real(outs) != y1
-        inst.set_state(state)
-        assert inst.get_real(outs) == y1
-        inst.set_real(ins, list(rows[4]))
-        inst.set_state(inst.deserialize_state(blob))
-        assert inst.get_real(outs) == y1
-        inst.reset()
-        assert inst.get_real(outs) == fresh
+    rows = motion_rows(paper_case("traj2-gamma45", law=SMOOTH).sample(n=5))
+    check_state_roundtrip(fmus["Og5InverseDynamics"], rows)
 
 
 def test_repeated_instantiation_and_two_live_instances(fmus, machine):

@@ -15,6 +15,7 @@ from fmu_helpers import (
     INPUTS,
     OUTPUTS,
     assert_close,
+    check_state_roundtrip,
     motion_rows,
     random_trajectories,
     reference_rows,
@@ -464,28 +465,13 @@ def test_tunable_parameter_changes_outputs_and_bad_value_fails_step(built, machi
 
 
 def test_state_get_set_serialize_and_reset(built):
-    s = paper_case("traj2-gamma45", law=SMOOTH).sample(n=5)
-    rows = motion_rows(s)
-    with FmuInstance(built["fmu"]) as inst:
-        ins, outs = inst.refs(INPUTS), inst.refs(OUTPUTS)
-        fresh = inst.get_real(outs)
-        inst.set_real(ins, list(rows[1]))
-        inst.do_step(1e-3)
-        y1 = inst.get_real(outs)
-        state = inst.get_state()
-        blob = inst.serialize_state(state)
-        inst.set_real(ins, list(rows[3]))
-        inst.do_step(1e-3)
-        assert inst.get_real(outs) != y1
-        inst.set_state(state)
-        assert inst.get_real(outs) == y1
-        inst.set_real(ins, list(rows[4]))
-        inst.set_state(inst.deserialize_state(blob))
-        assert inst.get_real(outs) == y1
+    rows = motion_rows(paper_case("traj2-gamma45", law=SMOOTH).sample(n=5))
+
+    def truncated_state_is_rejected(inst, blob):
         with pytest.raises(FmuCallError):
             inst.deserialize_state(blob[:-1])
-        inst.reset()
-        assert inst.get_real(outs) == fresh
+
+    check_state_roundtrip(built["fmu"], rows, truncated_state_is_rejected)
 
 
 def test_two_live_instances_and_repeated_instantiation(built, machine):

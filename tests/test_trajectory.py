@@ -2,6 +2,7 @@ import math
 
 import numpy as np
 import pytest
+from fmu_helpers import make_traj
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -45,15 +46,8 @@ def test_traj2_tool_axis():
     assert np.allclose(s.p[0], [0.2, 0, 0])
 
 
-def _make_traj(**kw):
-    try:
-        return Trajectory(**kw)
-    except TrajectoryError:
-        return None
-
-
 traj_strategy = st.builds(
-    _make_traj,
+    make_traj,
     kind=st.sampled_from(["traj1", "traj2"]),
     radius=st.floats(0.05, 0.3),
     speed=st.floats(0.1, 2.0),
