@@ -87,7 +87,8 @@ def test_closed_loop_runs_equal_run_cosim_and_a_failing_run_does_not_stop_the_ot
 
 
 def _study_config():
-    return config_from_dict({"study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False},
+    return config_from_dict({"uncertainty": {"samples": 0},
+                            "study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False},
                              "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1,
                                        "law": "smooth"}]})
 

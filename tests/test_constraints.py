@@ -172,7 +172,7 @@ def test_study_csv_case(tmp_path, fmus, scale, ok):
 
     s = paper_case("traj1-phi90").sample(n=200)
     _csv(tmp_path / "path.csv", s, s.v * scale)
-    doc = {"study": {"monolithic": False, "select": False},
+    doc = {"uncertainty": {"samples": 0}, "study": {"monolithic": False, "select": False},
            "case": [{"name": "cam", "csv": str(tmp_path / "path.csv")}]}
     stages = []
 

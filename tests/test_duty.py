@@ -134,7 +134,8 @@ def test_study_with_a_mix_labels_every_rms_figure(fmus):
     from og5_fmi.study import run_study
     from og5_fmi.study.axes import closed_loop_cycles
 
-    doc = {"study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False, "select": False},
+    doc = {"uncertainty": {"samples": 0},
+           "study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False, "select": False},
            "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1},
                     {"name": "circle", "kind": "traj2", "radius": 0.1, "gamma_deg": 20.0}],
            "duty": {"mode": "mix", "weights": {"arc": 1, "circle": 2}}}

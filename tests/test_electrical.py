@@ -433,7 +433,7 @@ def test_regenerated_energy_is_the_integral_of_the_closed_loops_bus_power(loop):
 
 @pytest.fixture(scope="module")
 def small_study(fmus):
-    doc = {"study": {"dwell": 0.2, "monolithic": False},
+    doc = {"uncertainty": {"samples": 0}, "study": {"dwell": 0.2, "monolithic": False},
            "bus": {"capacitance": 1e-4},
            "margins": {"max_utilisation": {"drive_continuous_current": 90.0,
                                            "supply_mean": 80.0}},

@@ -188,7 +188,7 @@ def test_installed_study_builds_its_fmu_on_first_use(installed):
     assert f"og5: building Og5InverseDynamics.fmu into {cache} (first use)" in stderr
     summary = json.loads((installed["tmp"] / "study" / "summary.json").read_text())
     venv = installed["tmp"] / "venv"
-    assert summary["schema"] == "og5-fmi/summary/3"
+    assert summary["schema"] == "og5-fmi/summary/4"
     assert summary["og5_fmi_version"] == version("og5-fmi")
     assert Path(summary["machine_file"]).is_relative_to(venv)
     assert Path(summary["catalog_file"]).is_relative_to(venv)

@@ -308,7 +308,8 @@ def test_screw_speed_cap_takes_the_dn_limit_when_lower():
 def study(fmus):
     """A short cut with a tool force and a short rapid move, one closed loop each."""
     from og5_fmi.study import run_study
-    doc = {"study": {"dt": 1e-3, "dwell": 0.2, "monolithic": True, "select": False},
+    doc = {"uncertainty": {"samples": 0},
+           "study": {"dt": 1e-3, "dwell": 0.2, "monolithic": True, "select": False},
            "case": [{"name": "cut", "paper": "traj1-phi45", "radius": 0.1,
                      "f_tool": [0.0, 50.0, 150.0]},
                     {"name": "g0", "kind": "rapid", "start": [-0.2, -0.2, -0.2],
@@ -410,7 +411,8 @@ def test_a_tool_force_profile_runs_in_every_loop(tmp_path, fmus):
     n = 400
     path = _csv(tmp_path / "p.csv", [(0.0, 0.0, -150.0 * math.sin(math.pi * k / (n - 1)))
                                      for k in range(n)])
-    cfg = config_from_dict({"study": {"monolithic": False, "select": False},
+    cfg = config_from_dict({"uncertainty": {"samples": 0},
+                           "study": {"monolithic": False, "select": False},
                             "case": [{"name": "cut", "csv": str(path)}]})
     res = run_study(cfg, progress=False, fmu=fmus["Og5InverseDynamics"])
     assert res.summary["cases"]["cut"]["loads"]["f_tool"].startswith("profile")

@@ -214,7 +214,8 @@ def two_studies(fmus):
     from og5_fmi.study import config_from_dict, run_study
 
     def result(*names):
-        doc = {"study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False, "select": False},
+        doc = {"uncertainty": {"samples": 0},
+               "study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False, "select": False},
                "case": [{"name": n, "paper": "traj1-phi45", "radius": 0.1} for n in names]}
         return run_study(config_from_dict(doc), progress=False,
                          fmu=fmus["Og5InverseDynamics"])

@@ -19,7 +19,9 @@ from og5_fmi.outputs import MANIFEST
 SRC = Path(__file__).resolve().parents[1] / "src"
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
 
-STUDY = """[study]
+STUDY = """[uncertainty]
+samples = 0
+[study]
 dt = 0.001
 dwell = 0.2
 monolithic = true

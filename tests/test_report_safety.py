@@ -103,7 +103,8 @@ def test_hostile_names_reach_the_report_as_text_only(tmp_path, fmus):
     cat = _hostile_catalog(tmp_path, f"'{prismatic}'", wrist_toml)
     case = "![leak](secret.png) <b>c <img src=y onerror=alert(2)> **x** ](..)"
     cfg = tmp_path / "study.toml"
-    cfg.write_text("[study]\ndt = 1e-3\ndwell = 0.2\nmonolithic = false\nselect = false\n"
+    cfg.write_text("[uncertainty]\nsamples = 0\n"
+                   "[study]\ndt = 1e-3\ndwell = 0.2\nmonolithic = false\nselect = false\n"
                    f'[catalog]\nfile = "{cat.name}"\n'
                    f"[motors]\nprismatic = '{prismatic}'\nwrist = {wrist_toml}\n"
                    f"[[case]]\nname = '{case}'\npaper = \"traj1-phi45\"\nradius = 0.1\n")

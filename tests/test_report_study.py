@@ -31,7 +31,7 @@ def study_result(fmus):
     """One short case, dwell 0.2 s, monolithic reference off (the summary's keys stay)."""
     from og5_fmi.study import run_study
 
-    doc = {"study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False},
+    doc = {"uncertainty": {"samples": 8}, "study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False},
            "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1}]}
     return run_study(config_from_dict(doc), progress=False, fmu=fmus["Og5InverseDynamics"])
 

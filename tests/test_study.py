@@ -28,7 +28,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 def small_config(**study):
     # a 0.5 s dwell: with 0.2 s the short arc repeated without end wears the screws below
     # their 20,000 h L10 (102.9 %), and no candidate would be suitable
-    doc = {"study": {"dt": 1e-3, "dwell": 0.5, **study},
+    doc = {"study": {"dt": 1e-3, "dwell": 0.5, **study}, "uncertainty": {"samples": 16},
            "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1}]}
     return config_from_dict(doc)
 
@@ -125,12 +125,13 @@ def test_study_writes_every_artefact(study_out):
                 "figures/arc_closed_loop.png", "figures/torque_speed.png",
                 "figures/utilisation.png", "figures/four_quadrant_configured.png",
                 "figures/four_quadrant_smallest_suitable.png", "figures/thermal.png",
+                "figures/tornado_configured.png", "figures/tornado_smallest_suitable.png",
                 "og5_closed_loop.ssp",
                 "reference.csv"):
         assert (out / rel).stat().st_size > 1000, rel
     assert not list(out.glob(".og5-stage-*")), "staging folder left behind"
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 8 and "src='figures" not in html
+    assert html.count("data:image/png;base64,") == 10 and "src='figures" not in html
     md = (out / "report.md").read_text()
     assert "## Verdict on the configured motors" in md and "NX430 EAF" in md
 
@@ -139,7 +140,7 @@ def test_summary_schema(study_out):
     out, summary = study_out
     doc = json.loads((out / "summary.json").read_text())
     assert doc == json.loads(json.dumps(summary))
-    assert doc["schema"] == "og5-fmi/summary/3"
+    assert doc["schema"] == "og5-fmi/summary/4"
     joints = ["rho_1", "rho_2", "rho_3", "theta_1", "theta_2"]
     case = doc["cases"]["arc"]
     for j in joints:
@@ -159,6 +160,43 @@ def test_summary_schema(study_out):
     pc = doc["paper_choice"]
     assert pc["prismatic"] == "NX430 EAF" and pc["wrist"] == "FFA 20-80"
     assert pc["tightest"]["axis"] in [*joints, "system"]
+
+
+def test_study_says_how_sure_its_verdict_is(study_out, study_result):
+    """``uncertainty``: both sets drawn, the console verdict leads with the class."""
+    from og5_fmi.report import study_verdict
+
+    out, summary = study_out
+    u = summary["uncertainty"]
+    assert (u["samples"], u["seed"], u["method"]) == (16, 0, "lhs")
+    for block in (u, u["smallest_suitable"]):
+        assert block["class"] in ("robust", "fragile", "fails") and block["samples"] == 16
+        for j, a in block["axes"].items():
+            assert 0.0 <= a["probability"] <= 1.0 and a["tightest"] in a["checks"]
+            assert a["class"] == ("fails" if not a["nominal_ok"] else
+                                  "robust" if a["probability"] >= 0.95 else "fragile")
+            for c in a["checks"].values():
+                assert c["p05"] <= c["p50"] <= c["p95"]
+            assert all(abs(x["rank_correlation"]) >= block["sensitivity_noise"]
+                       for x in block["sensitivities"][j])
+    # the draws' nominal holds the motor checks: passing it implies the motor verdict
+    for j, a in u["axes"].items():
+        assert summary["axes"][j]["ok"] or not a["nominal_ok"]
+        for name, c in summary["axes"][j]["checks"].items():
+            assert a["checks"][name]["nominal_pct"] == pytest.approx(c["utilisation_pct"])
+    text = study_verdict(summary, out)
+    assert text.startswith(f"verdict: {u['class'].upper()} (passes in ")
+    assert "## How sure the verdict is" in (out / "report.md").read_text()
+
+
+def test_samples_zero_draws_nothing(fmus):
+    cfg = config_from_dict({"study": {"dt": 1e-3, "dwell": 0.5, "monolithic": False,
+                                      "select": False}, "uncertainty": {"samples": 0},
+                            "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1}]})
+    res = run_study(cfg, progress=False, fmu=fmus["Og5InverseDynamics"])
+    assert res.summary["uncertainty"] == {"samples": 0, "seed": 0, "method": "lhs",
+                                          "robust_probability": 0.95}
+    assert res.summary["figures"]["tornado"] == {}
 
 
 def test_interrupted_study_leaves_no_half_written_report(tmp_path, fmus):
@@ -188,12 +226,12 @@ def test_interrupted_study_leaves_no_half_written_report(tmp_path, fmus):
         write_study(result, out, hook=stop_at("report"), fmus=ssp_fmus(fmus))
     previous_results_intact()
     written = write_study(result, out, hook=stages.append, fmus=ssp_fmus(fmus))
-    # Each stage counted once, as many as the bars' totals: run_study 3 per case + 4,
-    # write_study 1 per case + 4 (one case here).
-    assert len(stages) == len(set(stages)) == (3 + 4) + (1 + 4)
+    # Each stage counted once, as many as the bars' totals: run_study 3 per case + 4 + one
+    # per motor set drawn, write_study 1 per case + 4 (one case here, one set drawn).
+    assert len(stages) == len(set(stages)) == (3 + 4 + 1) + (1 + 4)
     assert "motor selection" in stages
     assert (out / "report.md").read_text().startswith("# Orthoglide 5-axis")
-    assert json.loads((out / "summary.json").read_text())["schema"] == "og5-fmi/summary/3"
+    assert json.loads((out / "summary.json").read_text())["schema"] == "og5-fmi/summary/4"
     assert set(written) | {out / MANIFEST} == {p for p in out.rglob("*") if p.is_file()}
     assert written[-3:] == [out / "report.html", out / "report.md", out / "summary.json"]
     manifest = json.loads((out / MANIFEST).read_text())["files"]

@@ -26,7 +26,8 @@ CAT = load_catalog()
 @pytest.fixture(scope="module")
 def result(fmus):
     """One short case without monolithic reference and motor selection (one closed loop)."""
-    doc = {"study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False, "select": False},
+    doc = {"uncertainty": {"samples": 0},
+           "study": {"dt": 1e-3, "dwell": 0.2, "monolithic": False, "select": False},
            "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1}]}
     cfg = config_from_dict(doc)
     res = run_study(cfg, progress=False, fmu=fmus["Og5InverseDynamics"])

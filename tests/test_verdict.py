@@ -61,14 +61,14 @@ def assert_headline_is_the_tightest(summary):
 
 
 CONFIGS = {
-    "default": {"study": {"monolithic": False}},
+    "default": {"study": {"monolithic": False}, "uncertainty": {"samples": 0}},
     "small motors, tight margins": {
-        "study": {"monolithic": False, "dwell": 0.2},
+        "study": {"monolithic": False, "dwell": 0.2}, "uncertainty": {"samples": 0},
         "motors": {"prismatic": "NX310 EAF", "wrist": "FFA 14-50"},
         "margins": {"default_max_utilisation": 90.0, "reserve": 10.0},
         "case": [{"name": "circle", "paper": "traj2-gamma45"}]},
     "one slow arc": {
-        "study": {"monolithic": False, "select": False},
+        "study": {"monolithic": False, "select": False}, "uncertainty": {"samples": 0},
         "case": [{"name": "arc", "paper": "traj1-phi45", "radius": 0.1, "speed": 0.5}]},
 }
 

@@ -11,10 +11,12 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from og5_fmi.analysis.trajectory import PAPER_CASES
 from og5_fmi.errors import Og5Error
+from og5_fmi.study.config import DEFAULT_SAMPLES, MAX_SAMPLES
 
 # The commands import their library when run: `og5 -h` and `og5 table1` stay light.
 __all__ = ["build_parser", "main", "one_line"]
@@ -126,7 +128,11 @@ def cmd_study(args) -> int:
     from og5_fmi.report import study_verdict, write_study
     from og5_fmi.study import load_config, run_study
 
-    result = run_study(load_config(args.config), progress=not args.no_progress, fmu=args.fmu)
+    config = load_config(args.config)
+    over = {k: v for k, v in (("samples", args.samples), ("seed", args.seed)) if v is not None}
+    if over:
+        config = replace(config, **over)
+    result = run_study(config, progress=not args.no_progress, fmu=args.fmu)
     write_study(result, args.out, progress=not args.no_progress)
     print(study_verdict(result.summary, args.out))
     return 0
@@ -199,6 +205,24 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
     return p
+
+
+def _count(name: str, lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi], else a message naming the option."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer in [{lo}, {hi}], "
+                                             f"got {text!r}")
+        return v
+    return parse
+
+
+_samples = _count("--samples", 0, MAX_SAMPLES)
+_seed = _count("--seed", 0, 2**63 - 1)
 
 
 def _offset(text: str) -> tuple[float, float, float]:
@@ -320,6 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
                                                "Og5InverseDynamics.fmu in the build-fmu "
                                                "folder, built on first use)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--samples", type=_samples, default=None,
+                   help="draws of every uncertain data value for the verdict's probability "
+                        f"(default [uncertainty] samples, else {DEFAULT_SAMPLES}; 0: none)")
+    p.add_argument("--seed", type=_seed, default=None,
+                   help="seed of the draws (default [uncertainty] seed, else 0)")
     p.set_defaults(func=cmd_study)
     p = sub.add_parser("system", help="the closed loop as an SSP (og5_closed_loop.ssp) for "
                                       "libcosim, ecos, fmpy or another SSP tool, with "

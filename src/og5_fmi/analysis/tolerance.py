@@ -36,7 +36,8 @@ from og5_fmi.paths import package_file
 from og5_fmi.schema import Field, Schema, check_keys, read_toml
 
 __all__ = ["SOURCE_CLASSES", "Band", "Tolerances", "band", "bands", "default_tolerance_file",
-           "load_tolerances", "source_class", "tolerances_from_dict", "with_values"]
+           "load_tolerances", "machine_doc", "source_class", "tolerances_from_dict",
+           "with_values"]
 
 #: The source classes a band can belong to.
 SOURCE_CLASSES = ("published", "estimate", "derived")
@@ -326,7 +327,7 @@ def _friction_items(f: Any) -> Iterator[_Item]:
         yield f"friction.{key}", (key,), getattr(f, key), _src(f.sources, f"friction.{key}")
 
 
-def _machine_doc(m: Any) -> Mapping[str, Any]:
+def machine_doc(m: Any) -> Mapping[str, Any]:
     """The parsed file a :class:`Machine` was read from (its ``source``)."""
     path = str(m.source).removesuffix(" with overrides")
     if not Path(path).is_file():
@@ -342,7 +343,7 @@ _RANGE_SCALE = {"geometry.wrist_range": math.pi / 180.0}
 def _items(obj: Any, doc: Mapping[str, Any] | None = None) -> Iterator[_Item]:
     name = type(obj).__name__
     if name == "Machine":
-        return _machine_items(obj, doc if doc is not None else _machine_doc(obj))
+        return _machine_items(obj, doc if doc is not None else machine_doc(obj))
     if name not in _LAYOUTS:
         raise ParameterError(f"bands: no data layout known for a {name} (Motor, BallScrew, "
                              f"Drive, BusParameters, Mechanics, JointFriction or Machine)")

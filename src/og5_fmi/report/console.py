@@ -8,6 +8,7 @@ from og5_fmi.model.names import JOINTS
 from og5_fmi.report.electrical import electrical_lines
 from og5_fmi.report.mechanics import mechanics_console
 from og5_fmi.report.text import console_text
+from og5_fmi.report.uncertainty import axis_confidence, confidence_headline, measure_first
 
 __all__ = ["cosim_table", "effort_table", "joint_motion_table", "study_verdict"]
 
@@ -50,7 +51,10 @@ def study_verdict(summary: dict, out) -> str:
     pc, v = summary["paper_choice"], summary["verdict"]
     head = v["configured"]
     low = head["low_reserve"]
-    lines = [f"verdict: {pc['prismatic']} (prismatic) and {pc['wrist']} (wrist) are "
+    u = summary.get("uncertainty")
+    how = confidence_headline(u)
+    lines = [f"verdict: {how + ': ' if how else ''}{pc['prismatic']} (prismatic) and "
+             f"{pc['wrist']} (wrist) are "
              f"{'suitable on every axis' if pc['all_ok'] else 'NOT suitable on every axis'} "
              f"over {head['checks']} checks; tightest: {_pct(head['tightest'])}"
              + (f"; {len(low)} with low reserve" if low else "")
@@ -62,7 +66,8 @@ def study_verdict(summary: dict, out) -> str:
         t = ax.get("tightest") or a["tightest"]
         drive = summary.get("drives", {}).get("configured", {}).get(j, {}).get("drive")
         lines.append(f"  {j:<8} {a['motor']:<11} {drive or '-':<11} "
-                     f"{'ok' if ax.get('all_ok', a['ok']) else 'FAILS':<6} tightest "
+                     f"{'ok' if ax.get('all_ok', a['ok']) else 'FAILS':<6} "
+                     + (f"{axis_confidence(u, j):<13} " if how else "") + "tightest "
                      f"{t['check']} {t['utilisation_pct']:.1f} %"
                      + (f"; smallest suitable: {sel}" if sel else "")
                      + (f" with {ver['drive']}" if sel and ver.get("drive") else "")
@@ -72,6 +77,12 @@ def study_verdict(summary: dict, out) -> str:
         t = sys_ax["tightest"]
         lines.append(f"  {'system':<8} bus and supply: tightest {t['check']} "
                      f"{t['utilisation_pct']:.1f} %")
+    if how and u.get("smallest_suitable"):
+        lines.append(f"smallest suitable set: {confidence_headline(u['smallest_suitable'])}")
+    for role, block in (("configured", u), ("smallest suitable", (u or {}).get(
+            "smallest_suitable"))):
+        for line in measure_first(block):
+            lines.append(f"measure first ({role}): {line}")
     for m in summary.get("drive_moves", []):
         lines.append(f"drive moved: {m}")
     lines += electrical_lines(summary)

@@ -18,6 +18,7 @@ from og5_fmi.report.tables import check_table, speed_text
 from og5_fmi.report.tables import fmt_value as _fmt
 from og5_fmi.report.text import md_image
 from og5_fmi.report.text import md_text as _e
+from og5_fmi.report.uncertainty import axis_confidence, confidence_headline, uncertainty_markdown
 
 __all__ = ["check_table", "datasheet_table", "format_table1", "segment_table",
            "speed_text", "study_markdown"]
@@ -52,6 +53,21 @@ def datasheet_table(rows: dict) -> list[str]:
     return lines
 
 
+def _confidence(summary: dict) -> list[str]:
+    """The verdict's probability, beside the verdict (empty without draws)."""
+    u = summary.get("uncertainty") or {}
+    head = confidence_headline(u)
+    if not head:
+        return []
+    lines = [f"**How sure: {_e(head)}.** The class and probability per axis are in the "
+             "table; the values to measure first in \"How sure the verdict is\".", ""]
+    sel = u.get("smallest_suitable")
+    if sel:
+        lines[0] = lines[0].replace(" The class", f" Smallest suitable set: "
+                                    f"{_e(confidence_headline(sel))}. The class", 1)
+    return lines
+
+
 def _verdict(summary: dict, sizing) -> list[str]:
     pc, head = summary["paper_choice"], summary["verdict"]["configured"]
     verdict = "suitable on every axis" if pc["all_ok"] else "NOT suitable on every axis"
@@ -66,8 +82,9 @@ def _verdict(summary: dict, sizing) -> list[str]:
              + ". "
              f"{summary['verdict']['estimates']} of the {summary['verdict']['values']} data "
              "values behind it are estimates (see the caveat).", "",
-             "| axis | motor | drive | verdict | tightest check (any group) | utilisation |",
-             "|---|---|---|---|---|---|"]
+             *_confidence(summary), *_caveat(summary),
+             "| axis | motor | drive | verdict | how sure | tightest check (any group) | "
+             "utilisation |", "|---|---|---|---|---|---|---|"]
     drives = summary.get("drives", {}).get("configured", {})
     for j in JOINTS:
         a, ax = summary["axes"][j], head["axes"].get(j, {})
@@ -76,12 +93,14 @@ def _verdict(summary: dict, sizing) -> list[str]:
         low = any(c["axis"] == j for c in head["low_reserve"])
         verdict = ("ok" if ok else "fails") + (", low reserve" if ok and low else "")
         lines.append(f"| {j} | {_e(a['motor'])} | {_e(drives.get(j, {}).get('drive') or '-')} | "
-                     f"{_e(verdict)} | {_e(tj['check'])} ({_e(tj['group'])}) | "
+                     f"{_e(verdict)} | "
+                     f"{axis_confidence(summary.get('uncertainty'), j) or '-'} | "
+                     f"{_e(tj['check'])} ({_e(tj['group'])}) | "
                      f"{tj['utilisation_pct']:.1f} % |")
     if "system" in head["axes"]:
         ts = head["axes"]["system"]["tightest"]
         lines.append(f"| bus | - | - | {'ok' if head['axes']['system']['all_ok'] else 'fails'}"
-                     f" | {_e(ts['check'])} ({_e(ts['group'])}) | "
+                     f" | nominal only | {_e(ts['check'])} ({_e(ts['group'])}) | "
                      f"{ts['utilisation_pct']:.1f} % |")
     moves = summary.get("drive_moves") or []
     lines += ["", *[f"- drive moved: {_e(m)}" for m in moves], *([""] if moves else []),
@@ -144,9 +163,9 @@ def _caveat(summary: dict) -> list[str]:
                sheets.get("ball_screw", {})]
     vals = [q for e in entries for q in e.values()]
     est = sum(1 for q in vals if str(q.get("source", "")).startswith("estimate"))
-    return ["## Caveat: estimates", "",
-            f"{est} of the {len(vals)} catalogue values behind this report (data sheets "
-            "below) are estimates, not published figures, and the machine's masses and "
+    return [f"**Caveat: estimates.** {est} of the {len(vals)} catalogue values behind this "
+            "report (data sheets below) are estimates, not published figures, and the "
+            "machine's masses and "
             f"inertias come from {_e(summary['machine_file'])} (estimates where its sources "
             "say so). A verdict is only as good as these values: a check close to its limit "
             "can change with the real data sheet, so read it with the reserve column and "
@@ -354,7 +373,8 @@ def study_markdown(summary: dict, sizing, selection,
     lines = ["# Orthoglide 5-axis: drive sizing study", "",
              f"og5-fmi {summary['og5_fmi_version']}, generated {summary['generated_utc']}. "
              f"Machine parameters: {_e(summary['machine_file'])}.", ""]
-    lines += _verdict(summary, sizing) + _caveat(summary) + _checks(summary)
+    lines += _verdict(summary, sizing) + uncertainty_markdown(summary)
+    lines += _checks(summary)
     lines += _thermal(summary) + _datasheets(summary)
     lines += electrical_markdown(summary)
     lines += mechanics_markdown(summary)

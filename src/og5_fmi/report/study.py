@@ -34,6 +34,7 @@ from og5_fmi.report.html import markdown_to_html
 from og5_fmi.report.markdown import study_markdown
 from og5_fmi.report.system import write_system
 from og5_fmi.report.text import plot_text
+from og5_fmi.report.uncertainty import tornado_figure
 
 if TYPE_CHECKING:
     from og5_fmi.study import StudyResult
@@ -100,6 +101,16 @@ def _thermal(result: StudyResult):
         seqs[j] = (next((c for c in cycles if c.name == name), cycles[0]), result.motors[i])
     allowed = {j: s.margins.allowed(THERMAL) for j, s in result.sizing.items()}
     return thermal_figure(seqs, allowed)
+
+
+def _write_tornado(summary: dict, stage: Path) -> None:
+    """The sensitivity figure of each motor set drawn."""
+    u = summary.get("uncertainty") or {}
+    titles = {"configured": "configured motors", "smallest_suitable": "smallest suitable set"}
+    for role, path in summary["figures"].get("tornado", {}).items():
+        block = u if role == "configured" else u[role]
+        save_figure(tornado_figure(block, f"What moves each axis' tightest check: "
+                                          f"{titles[role]}"), stage / path)
 
 
 def _write_report(result: StudyResult, stage: Path) -> None:
@@ -175,6 +186,7 @@ def write_study(result: StudyResult, out: str | Path = "out", progress: bool = F
             save_figure(utilisation_figure(result.sizing), stage / figs["utilisation"])
             _write_quadrants(result, stage)
             save_figure(_thermal(result), stage / figs["thermal"])
+            _write_tornado(result.summary, stage)
             bar.done("torque-speed figures")
             write_system(result, stage, fmus=fmus)  # og5_closed_loop.ssp, reference.csv
             bar.done("system of FMUs")

@@ -129,11 +129,14 @@ def overload_integral(t: np.ndarray, current: np.ndarray, continuous: float,
     seg = h * (a * a + a * b + b * b) / 3.0 - continuous**2 * h
     seg = np.concatenate([seg, seg])  # the cycle twice: an episode may span the wrap
     period = float(t[-1] - t[0])
-    w, best, k_best = 0.0, 0.0, -1
-    for k, x in enumerate(seg):
-        w = max(0.0, w + float(x))
-        if w > best:
-            best, k_best = w, k
+    # Lindley's recursion w_k = max(0, w_{k-1} + x_k) in closed form: w_k = S_k - min(0,
+    # min_{j <= k} S_j) with S the running sum (one pass in numpy, not a Python loop)
+    s = np.cumsum(seg)
+    w = s - np.minimum(np.minimum.accumulate(s), 0.0)
+    k_best = int(np.argmax(w)) if w.size else -1
+    best = float(w[k_best]) if w.size else 0.0
+    if best <= 0.0:
+        best, k_best = 0.0, -1
     n = len(h)
     t_at = float(t[0]) if k_best < 0 else float(t[1 + k_best % n]) + (k_best >= n) * period
     return best, t_at

@@ -32,8 +32,14 @@ from og5_fmi.sizing.axis import MARGIN_NAMES
 from og5_fmi.sizing.duty import SizingError
 from og5_fmi.sizing.duty_definition import DUTY_MODES, Duty
 
-__all__ = ["CASE_SCHEMA", "MAX_NAME_BYTES", "CaseConfig", "StudyConfig", "StudyConfigError",
+__all__ = ["CASE_SCHEMA", "DEFAULT_SAMPLES", "MAX_NAME_BYTES", "MAX_SAMPLES",
+           "UNCERTAINTY_SCHEMA", "CaseConfig", "StudyConfig", "StudyConfigError",
            "config_from_dict", "default_config", "load_config"]
+
+#: Draws of the verdict's probability by default (``[uncertainty] samples``; 0: none) and
+#: at most.
+DEFAULT_SAMPLES = 200
+MAX_SAMPLES = 100_000
 
 
 class StudyConfigError(Og5Error, ValueError):
@@ -167,6 +173,9 @@ class StudyConfig:
     friction: bool = True
     preload: bool = True
     duty: Duty = field(default_factory=Duty)
+    samples: int = DEFAULT_SAMPLES
+    seed: int = 0
+    sampling: str = "lhs"
 
     def to_dict(self) -> dict:
         """Plain-data view (for summary.json); each case with only the keys that apply
@@ -219,6 +228,11 @@ _BUS = Schema(Field("file", str), Field("nominal_voltage", float, unit="V", gt=0
               Field("supply_peak_power", float, unit="W", gt=0.0))
 _MOTORS = Schema(Field("prismatic", str), Field("wrist", str), Field("prismatic_drive", str),
                  Field("wrist_drive", str))
+#: ``[uncertainty]``: the draws of every uncertain data value (og5_fmi.study.uncertainty);
+#: the sweep config reads the same table for its points.
+UNCERTAINTY_SCHEMA = Schema(Field("samples", int, ge=0, le=MAX_SAMPLES),
+                            Field("seed", int, ge=0),
+                            Field("method", str, choices=("lhs", "sobol")))
 #: ``[loads]``: the joint friction data file and which loads the study's machine carries.
 _LOADS = Schema(Field("file", str), Field("friction", bool), Field("preload", bool))
 
@@ -259,7 +273,8 @@ CASE_SCHEMA = Schema(
     Field("start", list, unit="m", check=_three_forces),
     Field("end", list, unit="m", check=_three_forces),
 )
-_TOP = ("study", "machine", "catalog", "motors", "margins", "case", "bus", "loads", "duty")
+_TOP = ("study", "machine", "catalog", "motors", "margins", "case", "bus", "loads", "duty",
+        "uncertainty")
 
 
 def _read(schema: Schema, doc: Mapping[str, Any], table: str, source: str) -> dict[str, Any]:
@@ -276,10 +291,12 @@ def _settings(doc: Mapping[str, Any], source: str) -> dict[str, Any]:
     mar = _read(_MARGINS, doc, "margins", source)
     bus = _read(_BUS, doc, "bus", source)
     loads = _read(_LOADS, doc, "loads", source)
+    unc = _read(UNCERTAINTY_SCHEMA, doc, "uncertainty", source)
     kw: dict[str, Any] = dict(st)
     if "file" in loads:
         kw["loads_file"] = loads.pop("file")
     kw.update(loads)
+    kw.update({("sampling" if k == "method" else k): v for k, v in unc.items()})
     if "file" in bus:
         kw["bus_file"] = bus.pop("file")
     if bus:

@@ -58,7 +58,7 @@ from og5_fmi.study.axes import _cycles, families
 from og5_fmi.study.prepare import Prepared
 
 __all__ = ["AxisMechanics", "StudyMechanics", "axis_mechanics", "case_loads", "check_sources",
-           "gravity_loads", "load_inertias", "mechanics_summary", "study_mechanics",
+           "gravity_loads", "load_inertias", "mechanics_summary", "static_loads", "study_mechanics",
            "transmission_choices", "worst_inertia_ratio", "wrist_options"]
 
 #: The data keys each mechanics check's limit rests on (``sources`` of :class:`Mechanics`);
@@ -123,22 +123,41 @@ class StudyMechanics:
     inertia_ratio: tuple[Check, ...] = ()
 
 
+def _worst(worst: np.ndarray, where: list[str], values: np.ndarray, label) -> None:
+    """Keep per joint the largest of ``values`` (rows: samples) and ``label(k)`` of it."""
+    for i in range(5):
+        k = int(np.argmax(values[:, i]))
+        if values[k, i] > worst[i] or not where[i]:
+            worst[i], where[i] = values[k, i], label(k)
+
+
+def static_loads(prep: Prepared, results: Mapping[str, CosimResult], stride: int = 10,
+                 inertia: bool = True, gravity: bool = True):
+    """One pass of the static inverse dynamics (zero speed and acceleration) over the poses
+    of every case (every ``stride``-th sample of the loops' actual motion): ``(M, M_where,
+    G, G_where)``, the largest ``M_ii`` [kg | kg.m2] and ``|Q_g|`` [N | N.m] per joint with
+    where each is (:func:`load_inertias`, :func:`gravity_loads`)."""
+    m_w, m_at, g_w, g_at = np.zeros(5), [""] * 5, np.zeros(5), [""] * 5
+    for name, r in results.items():
+        q, t = r.matrix("actual")[::stride], r.t[::stride]
+        zero = np.zeros_like(q)
+        dyn = inverse_dynamics(task_from_joints(q, zero, zero, prep.machine), prep.machine,
+                               check=False)
+        if inertia:
+            _worst(m_w, m_at, dyn.M_diag, lambda k, q=q, t=t, name=name: (
+                f"{name} at t = {t[k]:.4g} s, q = ({', '.join(f'{x:.4g}' for x in q[k])})"))
+        if gravity:
+            _worst(g_w, g_at, np.abs(dyn.Q), lambda k, t=t, name=name: f"{name} at t = "
+                                                                      f"{t[k]:.4g} s")
+    return m_w, m_at, g_w, g_at
+
+
 def gravity_loads(prep: Prepared, results: Mapping[str, CosimResult],
                   stride: int = 10) -> tuple[np.ndarray, list[str]]:
     """``max |Q_g|`` per joint over the poses of every case (every ``stride``-th sample)
     [N | N.m]: the static efforts of gravity alone (zero speed and acceleration); and where
     each maximum is (case and time)."""
-    worst, where = np.zeros(5), [""] * 5
-    for name, r in results.items():
-        q = r.matrix("actual")[::stride]
-        zero = np.zeros_like(q)
-        qg = np.abs(inverse_dynamics(task_from_joints(q, zero, zero, prep.machine),
-                                     prep.machine, check=False).Q)
-        for i in range(5):
-            k = int(np.argmax(qg[:, i]))
-            if qg[k, i] > worst[i] or not where[i]:
-                worst[i], where[i] = qg[k, i], f"{name} at t = {r.t[::stride][k]:.4g} s"
-    return worst, where
+    return static_loads(prep, results, stride, inertia=False)[2:]
 
 
 def check_sources(name: str, mech: Mechanics, motor: Motor) -> tuple[dict[str, str],
@@ -411,19 +430,7 @@ def load_inertias(prep: Prepared, results: Mapping[str, CosimResult],
     closed loop's actual motion) [kg | kg.m2], and where each is (case, time and pose): the
     worst load inertia for the inertia ratio, the brakes and the emergency stop (not the
     start pose's, which the drives lump)."""
-    worst, where = np.zeros(5), [""] * 5
-    for name, r in results.items():
-        q = r.matrix("actual")[::stride]
-        zero = np.zeros_like(q)
-        m = inverse_dynamics(task_from_joints(q, zero, zero, prep.machine), prep.machine,
-                             check=False).M_diag
-        for i in range(5):
-            k = int(np.argmax(m[:, i]))
-            if m[k, i] > worst[i] or not where[i]:
-                pose = ", ".join(f"{x:.4g}" for x in q[k])
-                worst[i] = m[k, i]
-                where[i] = f"{name} at t = {r.t[::stride][k]:.4g} s, q = ({pose})"
-    return worst, where
+    return static_loads(prep, results, stride, gravity=False)[:2]
 
 
 

@@ -39,6 +39,7 @@ from og5_fmi.study.candidates import (
     set_runner,
     verify_selection,
 )
+from og5_fmi.study.confidence import study_uncertainty
 from og5_fmi.study.config import StudyConfig, default_config
 from og5_fmi.study.drives import DriveRounds, bus_voltages, equip, first_drive, run_drive_rounds
 from og5_fmi.study.electrical import (
@@ -59,7 +60,8 @@ from og5_fmi.study.mechanics import (
 from og5_fmi.study.prepare import REPORT_SAMPLES, Prepared, prepare
 from og5_fmi.study.progress import Progress
 from og5_fmi.study.result import CaseResult, StudyResult
-from og5_fmi.study.summary import compare_runs, study_summary
+from og5_fmi.study.summary import compare_runs, study_summary, tornado_paths
+from og5_fmi.study.uncertainty import DrawInputs
 from og5_fmi.study.verdict import verdict_summary
 
 __all__ = ["run_study"]
@@ -134,6 +136,11 @@ def _configured_drives(prep: Prepared, elec_in: ElectricalInputs, margins: Sizin
     return replace(prep, motors=motors), rounds
 
 
+def _uncertainty_stages(config: StudyConfig) -> int:
+    """The progress stages of the draws: one per motor set drawn."""
+    return 0 if not config.samples else 1 + bool(config.select)
+
+
 def _margins(config: StudyConfig) -> SizingMargins:
     return SizingMargins(dict(config.max_utilisation), config.default_max_utilisation,
                          config.inertia_ratio_limit)
@@ -172,7 +179,8 @@ def run_study(config: StudyConfig | None = None, progress: bool = True,
     elec_in = electrical_inputs(config)
     margins = _margins(config)
     pool, futs = None, {}
-    with Progress(3 * len(prep.trajectories) + 4, "og5 study", progress, hook) as bar:
+    stages = 3 * len(prep.trajectories) + 4 + _uncertainty_stages(config)
+    with Progress(stages, "og5 study", progress, hook) as bar:
         try:
             prep, rounds = _configured_drives(prep, elec_in, margins)
             bar.done("drives")
@@ -193,6 +201,10 @@ def run_study(config: StudyConfig | None = None, progress: bool = True,
                 selection = select_closed_loop_axes(prep, results, ctx)
                 verification = verify_selection(prep, selection, ctx, results)
             bar.done("motor selection")
+            # while the monolithic reference runs in its worker
+            uncertainty = study_uncertainty(
+                prep, DrawInputs(load_mechanics(), elec_in.bus, margins, config.reserve,
+                                 results), verification, bar.done)
             for name, c in cases.items():
                 if name in futs:
                     c.monolithic_error = compare_runs(c.cosim, futs[name].result())
@@ -222,6 +234,8 @@ def run_study(config: StudyConfig | None = None, progress: bool = True,
                 elec_in.bus.resistor_pulse_energy, config.reserve, basis)
             summary["drive_moves"] = list(rounds.moves)
             summary.update(verdict_summary(summary, verification, config.reserve))
+            summary["uncertainty"] = uncertainty
+            summary["figures"]["tornado"] = tornado_paths(uncertainty)
             bar.done("summary")
         finally:
             if pool is not None:  # its task killed if still running (an interrupt)

@@ -1,6 +1,6 @@
 """The content of ``summary.json``: every figure of the study as plain data.
 
-The schema (``og5-fmi/summary/3``) is described in ``docs/summary.md``; the relative paths
+The schema (``og5-fmi/summary/4``) is described in ``docs/summary.md``; the relative paths
 of the figures are part of it (:func:`figure_paths`), so the writer puts them there.
 """
 
@@ -25,7 +25,7 @@ from og5_fmi.version import __version__
 __all__ = ["SCHEMA", "check_dict", "compare_runs", "datasheets", "figure_paths", "low_reserve",
            "study_summary"]
 
-SCHEMA = "og5-fmi/summary/3"
+SCHEMA = "og5-fmi/summary/4"
 
 
 def compare_runs(cosim: CosimResult, mono: CosimResult) -> dict:
@@ -51,6 +51,15 @@ def figure_paths(case_names, quadrants=("configured", "smallest_suitable")) -> d
             "four_quadrant": {role: f"figures/four_quadrant_{role}.png"
                               for role in quadrants},
             "thermal": "figures/thermal.png"}
+
+
+def tornado_paths(uncertainty: dict) -> dict:
+    """The sensitivity (tornado) figure of each motor set drawn in ``uncertainty``."""
+    if not uncertainty.get("samples"):
+        return {}
+    roles = ["configured"] * ("axes" in uncertainty) + ["smallest_suitable"] * (
+        "smallest_suitable" in uncertainty)
+    return {role: f"figures/tornado_{role}.png" for role in roles}
 
 
 def low_reserve(check, reserve: float) -> bool:

@@ -1,0 +1,439 @@
+"""The verdict's probability: a sized set's closed loops and checks over draws of its data.
+
+Every data value behind a motor set (the machine's masses, inertias and friction, each
+motor's and drive's data sheet, the ball screw, the mechanics data, the bus) has a band
+(:mod:`og5_fmi.analysis.tolerance`). :func:`run_draws` draws every value with a band of
+non-zero width at once (:func:`og5_fmi.analysis.sampling.unit_draws`, seeded), rebuilds the
+set from each draw (the drawn motor with its drive on the drawn bus, the drawn screw on each
+prismatic axis), runs its closed loops over every case on the batch engine
+(:func:`og5_fmi.cosim.closed_loop_runs`) and takes, per joint, the same checks the
+selection signs (:func:`og5_fmi.study.candidates.verify_selection`): the motor's, the
+drive's, the mechanics'.
+
+One draw is one data sheet: a value shared by several axes (a motor model on the three
+prismatic axes, the screw, the mechanics data) is drawn once for all of them, since the
+question is whether the verdict survives the real data sheet, not unit-to-unit scatter; the
+machine's per-joint friction is drawn per joint. A back-EMF constant moves with the torque
+constant (k_t = sqrt(3) k_e in SI for the model's motor): it takes the torque constant's
+relative deviation instead of a draw of its own. A draw a data class refuses (e.g. a
+negative value from an absolute range) is counted as rejected and left out, with the reason.
+
+:func:`draw_statistics` reads the draws off: per joint the probability of passing every
+check, per check its probability and the 5/50/95 % utilisation, the verdict class
+(:data:`CLASSES`), and the rank correlation of every drawn value with the axis' tightest
+check (the sensitivities). The system checks (DC bus, emergency stop, envelopes) are not
+drawn: the verdict's probability is that of the per-axis checks.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from og5_fmi.analysis.catalog import BallScrew, Motor
+from og5_fmi.analysis.sampling import scale_draws, unit_draws
+from og5_fmi.analysis.tolerance import Band, bands, machine_doc, with_values
+from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs
+from og5_fmi.errors import Og5Error
+from og5_fmi.model.names import JOINTS
+from og5_fmi.sizing import Check, SizingMargins
+from og5_fmi.sizing.bus import BusParameters
+from og5_fmi.sizing.mechanics_data import Mechanics
+from og5_fmi.study.axes import axis_sizing, closed_loop_cycles
+from og5_fmi.study.drives import bus_voltages, drive_fits, equip
+from og5_fmi.study.mechanics import axis_mechanics, load_inertias, static_loads
+from og5_fmi.study.prepare import Prepared
+
+__all__ = ["CLASSES", "DrawInputs", "DrawResults", "DrawnSet", "MotorSetUnderTest",
+           "ROBUST_PROBABILITY", "Uncertain", "drawn_set", "run_draws", "set_checks_of",
+           "uncertain_values"]
+
+#: Verdict classes: robust (passes at nominal and in >= 95 % of draws), fragile (passes at
+#: nominal, fails in more than 5 % of draws), fails (fails at nominal).
+CLASSES = ("robust", "fragile", "fails")
+
+#: The pass probability from which an axis that passes at nominal is robust.
+ROBUST_PROBABILITY = 0.95
+
+#: Values that follow another's relative deviation instead of being drawn (same object):
+#: the back-EMF constant the torque constant's (one magnet flux behind both), every element
+#: of a body's inertia tensor its first (the tensor scales as a whole, so a draw keeps it
+#: physical: positive definite, the triangle inequality).
+_TIED = ((re.compile(r"back_emf_constant"), "torque_constant"),
+         (re.compile(r"(inertia\.\w+\.inertia)\[[1-9]\]"), r"\1[0]"))
+
+
+def _leader(key: str) -> str | None:
+    """The key whose deviation ``key`` follows (None: drawn on its own)."""
+    for pattern, leader in _TIED:
+        if pattern.fullmatch(key):
+            return pattern.sub(leader, key)
+    return None
+
+
+@dataclass(frozen=True)
+class MotorSetUnderTest:
+    """A motor set as it was verified.
+
+    Attributes
+    ----------
+    role : str
+        ``"configured"`` or ``"smallest_suitable"``.
+    motors : tuple of 5 Motor
+        The motor of each joint, equipped with its drive (:func:`equip`).
+    screws : tuple of 3 BallScrew
+        The ball screw of each prismatic axis (its lead).
+    """
+
+    role: str
+    motors: tuple[Motor, ...]
+    screws: tuple[BallScrew, ...]
+
+
+@dataclass(frozen=True)
+class DrawInputs:
+    """What the draws need besides :class:`Prepared`.
+
+    Attributes
+    ----------
+    mechanics : Mechanics
+    bus : BusParameters
+    margins : SizingMargins
+    reserve : float
+        The drive rounds' reserve [%-points] (the drive checks' pass/fail does not use it).
+    reference : mapping of str to CosimResult
+        The study's loops with the configured motors: their poses give the load inertia of
+        the inertia ratio and the gravity loads of the brakes, as in the selection.
+    """
+
+    mechanics: Mechanics
+    bus: BusParameters
+    margins: SizingMargins
+    reserve: float
+    reference: Mapping[str, CosimResult]
+
+
+@dataclass(frozen=True)
+class Uncertain:
+    """One drawn value.
+
+    Attributes
+    ----------
+    path : str
+        Where it is in the data files: ``machine:inertia.m_carriage``,
+        ``catalogue:prismatic."NX430 EAF".torque_constant``, ``drives:"400V-5A".peak_current``,
+        ``catalogue:ball_screw.efficiency``, ``mechanics:ball_screw.preload``,
+        ``bus:bus.capacitance``.
+    owner : str
+        The object it belongs to: ``machine``, ``motor:<name>``, ``drive:<name>``,
+        ``screw``, ``mechanics``, ``bus``.
+    key : str
+        Its key in :func:`~og5_fmi.analysis.tolerance.bands` of that object.
+    band : Band
+    followers : tuple of (str, float)
+        The keys that take this value's relative deviation, with their nominal values.
+    """
+
+    path: str
+    owner: str
+    key: str
+    band: Band
+    followers: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class DrawnSet:
+    """One draw's system: the study with the drawn machine and screw, the set's drawn
+    motors (with their drawn drives on the drawn bus), screws and mechanics data."""
+
+    prep: Prepared
+    motors: tuple[Motor, ...]
+    screws: tuple[BallScrew, ...]
+    mechanics: Mechanics
+    bus_voltage_max: float
+
+
+@dataclass
+class DrawResults:
+    """The checks of every draw of one set.
+
+    Attributes
+    ----------
+    role : str
+    space : list of Uncertain
+        The drawn values, in column order.
+    values : ndarray, shape (n, d)
+        The drawn values (SI, as the objects hold them).
+    utilisation, allowed : dict of joint to dict of check name to ndarray (n,)
+        Each check's utilisation and allowed utilisation [%] per draw (NaN where the draw
+        has no figure: rejected, or its loop could not follow).
+    ok : dict of joint to dict of check name to ndarray (n,) of bool
+        Each check's pass per draw (False where the draw has no figure).
+    passed : dict of joint to ndarray (n,) of bool
+        Every check of the joint passed (False where its loop could not follow).
+    valid : dict of joint to ndarray (n,) of bool
+        The draw counts for the joint (not rejected; not a loop stopped by another joint).
+    nominal : dict of joint to tuple of Check
+        The checks at the nominal values (the same code, no draw).
+    loop_failures : dict of joint to int
+    rejected : list of str
+        Why each rejected draw was refused.
+    """
+
+    role: str
+    space: list[Uncertain]
+    values: np.ndarray
+    utilisation: dict[str, dict[str, np.ndarray]]
+    allowed: dict[str, dict[str, np.ndarray]]
+    ok: dict[str, dict[str, np.ndarray]]
+    passed: dict[str, np.ndarray]
+    valid: dict[str, np.ndarray]
+    nominal: dict[str, tuple[Check, ...]]
+    loop_failures: dict[str, int] = field(default_factory=dict)
+    rejected: list[str] = field(default_factory=list)
+
+    @property
+    def samples(self) -> int:
+        """The number of draws."""
+        return int(self.values.shape[0])
+
+
+def _motor_path(m: Motor, key: str) -> str:
+    return f'catalogue:{m.family}."{m.name}".{key}'
+
+
+def _space_of(owner: str, bs: Mapping[str, Band], path: Callable[[str], str],
+              keep: Callable[[str], bool] = lambda k: True) -> list[Uncertain]:
+    """The values of one object with a band of non-zero width, each with its followers."""
+    drawn = {k: b for k, b in bs.items() if b.width > 0 and keep(k)}
+    followers: dict[str, list[tuple[str, float]]] = {}
+    for k, b in bs.items():
+        lead = _leader(k)
+        if lead in drawn and drawn[lead].nominal != 0.0:
+            followers.setdefault(lead, []).append((k, b.nominal))
+    tied = {k for f in followers.values() for k, _ in f}
+    return [Uncertain(path(k), owner, k, b, tuple(followers.get(k, ())))
+            for k, b in drawn.items() if k not in tied]
+
+
+def _mechanics_keep(names: set[str]) -> Callable[[str], bool]:
+    """Keep the mechanics values that concern the set: not other motors' brakes or gears."""
+    def keep(k: str) -> bool:
+        for head in ("brake.prismatic.", "brake.wrist.", "gear_variants."):
+            if k.startswith(head):
+                return k[len(head):].split(".")[0] in names
+        return True
+    return keep
+
+
+def uncertain_values(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs
+                     ) -> list[Uncertain]:
+    """Every value behind ``mset`` with a band of non-zero width, in a fixed order: the
+    machine, each motor model and drive model of the set (first joint first), the screw,
+    the mechanics data, the bus."""
+    space = _space_of("machine", bands(prep.machine, machine_doc(prep.machine)),
+                      lambda k: f"machine:{k}")
+    seen: set[str] = set()
+    for m in mset.motors:
+        if "motor:" + m.name not in seen:
+            seen.add("motor:" + m.name)
+            space += _space_of("motor:" + m.name, bands(m), lambda k, m=m: _motor_path(m, k))
+        d = m.drive
+        if d is not None and "drive:" + d.name not in seen:
+            seen.add("drive:" + d.name)
+            space += _space_of("drive:" + d.name, bands(d), lambda k, d=d: f'drives:"{d.name}".{k}')
+    space += _space_of("screw", bands(mset.screws[0]), lambda k: f"catalogue:ball_screw.{k}")
+    names = {m.name for m in mset.motors}
+    space += _space_of("mechanics", bands(inputs.mechanics), lambda k: f"mechanics:{k}",
+                       _mechanics_keep(names))
+    space += _space_of("bus", bands(inputs.bus), lambda k: f"bus:{k}")
+    return space
+
+
+def _by_owner(space: Sequence[Uncertain], row: np.ndarray) -> dict[str, dict[str, float]]:
+    """The drawn values by owner and key, the followers moved with their leaders."""
+    out: dict[str, dict[str, float]] = {}
+    for u, x in zip(space, row, strict=True):
+        vals = out.setdefault(u.owner, {})
+        vals[u.key] = float(x)
+        for key, nominal in u.followers:
+            vals[key] = nominal * float(x) / u.band.nominal
+    return out
+
+
+def drawn_set(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs,
+              space: Sequence[Uncertain], row: np.ndarray, doc: Mapping | None = None
+              ) -> DrawnSet:
+    """The system of one draw ``row`` (values in ``space`` order; the nominal values give the
+    set as verified). ``doc``: the machine's parsed file (read once by the caller)."""
+    vals = _by_owner(space, row)
+    machine = with_values(prep.machine, vals.get("machine", {}),
+                          doc if doc is not None else machine_doc(prep.machine))
+    bus = with_values(inputs.bus, vals.get("bus", {}))
+    u_min, u_max = bus_voltages(bus)
+    motors = []
+    for m in mset.motors:
+        dm = with_values(m, vals.get("motor:" + m.name, {}))
+        drive = None if m.drive is None else with_values(m.drive,
+                                                        vals.get("drive:" + m.drive.name, {}))
+        motors.append(equip(dm, drive, u_min))
+    sv = vals.get("screw", {})
+    screws = tuple(with_values(s, sv) for s in mset.screws)
+    catalog = replace(prep.catalog, ball_screw=with_values(prep.catalog.ball_screw, sv))
+    mech = with_values(inputs.mechanics, vals.get("mechanics", {}))
+    return DrawnSet(replace(prep, machine=machine, catalog=catalog), tuple(motors), screws,
+                    mech, u_max)
+
+
+def set_checks_of(d: DrawnSet, inputs: DrawInputs, results: Mapping[str, CosimResult]
+                  ) -> dict[str, tuple[Check, ...]]:
+    """Per joint, every check of the drawn set on its loops ``results`` (by case): the
+    motor's, the drive's and the mechanics', as :func:`verify_selection` takes them."""
+    cfg = d.prep.config
+    lumped, _, loads, where = static_loads(d.prep, inputs.reference)
+    own = load_inertias(d.prep, results)[0]
+    out = {}
+    for i, j in enumerate(JOINTS):
+        m = d.motors[i]
+        cat = replace(d.prep.catalog, ball_screw=d.screws[i]) if i < 3 else d.prep.catalog
+        sizing = axis_sizing(results, i, m, cat, float(lumped[i]), inputs.margins, cfg.dwell,
+                             cfg.duty)
+        drive = () if m.drive is None else drive_fits(
+            closed_loop_cycles(results, i, cfg.dwell, cfg.duty), m, m.drive,
+            d.bus_voltage_max, inputs.margins, inputs.reserve)[0].checks
+        mech = axis_mechanics(d.prep, results, i, m, d.mechanics, float(loads[i]), where[i],
+                              cfg.dwell, load_inertia=float(own[i]), catalog=cat).checks
+        out[j] = (*sizing.checks, *drive, *mech)
+    return out
+
+
+def _loops(sets: Sequence[DrawnSet]) -> list[dict[str, CosimResult | CosimError]]:
+    """Every case's loop of every drawn set, in one batch."""
+    if not sets:
+        return []
+    cases = list(sets[0].prep.trajectories)
+    jobs, preps = [], []
+    for d in sets:
+        for c in cases:
+            jobs.append((d.motors, c, d.screws))
+            preps.append(d.prep)
+    runs = _run_jobs(preps, jobs)
+    n = len(cases)
+    return [dict(zip(cases, runs[k * n:(k + 1) * n], strict=True)) for k in range(len(sets))]
+
+
+def _run_jobs(preps: Sequence[Prepared], jobs: Sequence[tuple]) -> list:
+    """:func:`run_loops` of jobs that each carry their own (drawn) machine: grouped by
+    ``prep`` object, so one batch still runs them all."""
+    specs = []
+    for p, (motors, case, screws) in zip(preps, jobs, strict=True):
+        specs.append(LoopSpec(p.trajectories[case], p.machine, motors, dt=p.config.dt,
+                              fmu_path=p.fmu, catalog=p.catalog, screw=screws,
+                              f_tool=p.f_tool.get(case, (0.0, 0.0, 0.0))))
+    return closed_loop_runs(specs)
+
+
+class _Table:
+    """The per-joint arrays of :class:`DrawResults`, filled draw by draw."""
+
+    def __init__(self, n: int, nominal: Mapping[str, tuple[Check, ...]]):
+        self.util = {j: {c.name: np.full(n, np.nan) for c in cs} for j, cs in nominal.items()}
+        self.allowed = {j: {c.name: np.full(n, np.nan) for c in cs}
+                        for j, cs in nominal.items()}
+        self.ok = {j: {c.name: np.zeros(n, dtype=bool) for c in cs} for j, cs in nominal.items()}
+        self.passed = {j: np.zeros(n, dtype=bool) for j in JOINTS}
+        self.valid = {j: np.zeros(n, dtype=bool) for j in JOINTS}
+        self.failures = dict.fromkeys(JOINTS, 0)
+
+    def put(self, k: int, checks: Mapping[str, tuple[Check, ...]]) -> None:
+        for j, cs in checks.items():
+            for c in cs:
+                if c.name in self.util[j]:
+                    self.util[j][c.name][k] = c.utilisation
+                    self.allowed[j][c.name][k] = c.allowed
+                    self.ok[j][c.name][k] = c.ok
+            self.passed[j][k] = all(c.ok for c in cs)
+            self.valid[j][k] = True
+
+    def fail(self, k: int, err: CosimError) -> None:
+        """A loop that could not follow on joint ``err.variable``: that joint fails this
+        draw; the others do not count (their loops stopped with it)."""
+        self.valid[err.variable][k] = True
+        self.failures[err.variable] += 1
+
+
+def _evaluate(prep, mset, inputs, space, rows, doc, table: _Table, first: int,
+              rejected: list[str]) -> None:
+    """Draws ``rows`` (numbered from ``first``): built, run in one batch, checked."""
+    built: list[tuple[int, DrawnSet]] = []
+    for k, row in enumerate(rows, start=first):
+        try:
+            built.append((k, drawn_set(prep, mset, inputs, space, row, doc)))
+        except (Og5Error, ValueError) as exc:
+            rejected.append(f"draw {k}: {exc}")
+    for (k, d), runs in zip(built, _loops([d for _, d in built]), strict=True):
+        err = next((r for r in runs.values() if isinstance(r, CosimError)), None)
+        if err is not None and err.variable in JOINTS:
+            table.fail(k, err)
+            continue
+        if err is not None:  # not a divergence: the FMU refused the drawn system
+            rejected.append(f"draw {k}: {err}")
+            continue
+        try:
+            table.put(k, set_checks_of(d, inputs, runs))
+        except (Og5Error, ValueError) as exc:
+            rejected.append(f"draw {k}: {exc}")
+
+
+def run_draws(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs, samples: int,
+              seed: int, method: str = "lhs", chunk: int = 64,
+              progress: Callable[[int], None] | None = None,
+              space: Sequence[Uncertain] | None = None) -> DrawResults:
+    """The checks of ``samples`` draws of ``mset``'s data.
+
+    Parameters
+    ----------
+    prep : Prepared
+        The study (the machine, catalogue and cases the set was verified with).
+    mset : MotorSetUnderTest
+    inputs : DrawInputs
+    samples : int
+        Number of draws (>= 1).
+    seed : int
+        Seed of the design; the same seed gives the same figures.
+    method : {"lhs", "sobol"}
+    chunk : int
+        Draws run per batch of closed loops.
+    progress : callable, optional
+        Called with the number of draws done after each chunk.
+    space : sequence of Uncertain, optional
+        The values to draw (default :func:`uncertain_values`; a test may narrow or widen
+        bands here).
+
+    Returns
+    -------
+    DrawResults
+    """
+    space = list(uncertain_values(prep, mset, inputs) if space is None else space)
+    doc = machine_doc(prep.machine)
+    nominal_row = np.array([u.band.nominal for u in space])
+    nominal_set = drawn_set(prep, mset, inputs, space, nominal_row, doc)
+    nominal_runs = _loops([nominal_set])[0]
+    err = next((r for r in nominal_runs.values() if isinstance(r, CosimError)), None)
+    if err is not None:
+        raise err
+    nominal = set_checks_of(nominal_set, inputs, nominal_runs)
+    u = unit_draws(samples, len(space), seed, method)
+    values = scale_draws(u, [s.band.low for s in space], [s.band.high for s in space])
+    table, rejected = _Table(samples, nominal), []
+    for first in range(0, samples, chunk):
+        _evaluate(prep, mset, inputs, space, values[first:first + chunk], doc, table, first,
+                  rejected)
+        if progress is not None:
+            progress(min(first + chunk, samples))
+    return DrawResults(mset.role, space, values, table.util, table.allowed, table.ok,
+                       table.passed,
+                       table.valid, nominal, table.failures, rejected)
