@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.stats import spearmanr
 
+from og5_fmi.analysis.draws import Uncertain
 from og5_fmi.analysis.sampling import (
     monte_carlo_error,
     percentiles,
@@ -30,7 +31,6 @@ from og5_fmi.study.run import _configured_drives, _margins
 from og5_fmi.study.uncertainty import (
     DrawInputs,
     MotorSetUnderTest,
-    Uncertain,
     _loops,
     drawn_set,
     run_draws,
@@ -293,3 +293,53 @@ def test_cli_refuses_bad_samples(capsys):
 def test_uncertain_is_a_plain_record():
     u = Uncertain("machine:x", "machine", "x", Band(1.0, 0.5, 1.5, "estimate", "why"))
     assert u.followers == ()
+
+
+# ------------------------------------------------------------------ sweeps
+
+
+def _loop_sweep(**kw):
+    from og5_fmi.sweep.config import SweepConfig
+
+    base = dict(case="traj1-phi45", radius=0.05, law="smooth", n_samples=200, x=(0.0,),
+                y=(0.0,), rotations=(0.0,), leads=(0.02,), gear_ratios=(60.0, 80.0),
+                closed_loop=True, uncertainty_samples=16, uncertainty_seed=3)
+    return SweepConfig(**{**base, **kw})
+
+
+def test_sweep_points_carry_their_pass_probability(tmp_path, fmus):
+    from og5_fmi.sweep import run_sweep
+    from og5_fmi.sweep.evaluate import evaluate_point
+
+    cfg = _loop_sweep()
+    run = run_sweep(cfg, tmp_path / "s.sqlite", workers=0, chunk_size=2, progress=False)
+    rows = [(r["point"], r["loop_max_utilisation"], r["pass_probability"], r["loop_util_p95"])
+            for r in run.rows]
+    assert len(rows) == 2 and any(r[1] is not None for r in rows)
+    for point, util, p, p95 in rows:
+        if util is None:  # the point's own loop did not finish: no draws
+            assert p is None and p95 is None
+            continue
+        assert 0.0 <= p <= 1.0 and p95 is not None
+        again = evaluate_point(cfg, point)  # the same seed: the same figure
+        assert (again["pass_probability"], again["loop_util_p95"]) == (p, p95)
+    # without draws the store keeps the closed-loop layout of before
+    from og5_fmi.sweep.columns import sweep_columns
+
+    assert "pass_probability" not in sweep_columns(True, False)
+    assert cfg.to_dict()["uncertainty_samples"] == 16
+    assert "uncertainty_samples" not in _loop_sweep(uncertainty_samples=0).to_dict()
+
+
+def test_sweep_draws_need_the_closed_loop_and_a_valid_table():
+    from og5_fmi.sweep.config import SweepConfig, SweepError
+
+    with pytest.raises(SweepError, match="set closed_loop = true"):
+        _loop_sweep(closed_loop=False)
+    with pytest.raises(SweepError, match=r"\[uncertainty\]: samples = -2"):
+        SweepConfig.from_dict({"design": {"closed_loop": True},
+                               "uncertainty": {"samples": -2}})
+    cfg = SweepConfig.from_dict({"design": {"closed_loop": True},
+                                 "uncertainty": {"samples": 5, "seed": 2, "method": "sobol"}})
+    assert (cfg.uncertainty_samples, cfg.uncertainty_seed, cfg.uncertainty_method) == \
+        (5, 2, "sobol")

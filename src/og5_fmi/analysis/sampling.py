@@ -15,11 +15,21 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.stats import qmc, rankdata
 
-__all__ = ["METHODS", "monte_carlo_error", "percentiles", "rank_correlation", "scale_draws",
+from og5_fmi.schema import Field, Schema
+
+__all__ = ["DEFAULT_SAMPLES", "MAX_SAMPLES", "METHODS", "UNCERTAINTY_SCHEMA",
+           "monte_carlo_error", "percentiles", "rank_correlation", "scale_draws",
            "unit_draws"]
 
 #: The sampling designs :func:`unit_draws` knows.
 METHODS = ("lhs", "sobol")
+#: Draws of a study's verdict probability by default (``[uncertainty] samples``; 0: none)
+#: and at most.
+DEFAULT_SAMPLES = 200
+MAX_SAMPLES = 100_000
+#: ``[uncertainty]`` of a study or sweep config: how many draws, their seed and design.
+UNCERTAINTY_SCHEMA = Schema(Field("samples", int, ge=0, le=MAX_SAMPLES),
+                            Field("seed", int, ge=0), Field("method", str, choices=METHODS))
 
 
 def unit_draws(n: int, d: int, seed: int, method: str = "lhs") -> np.ndarray:

@@ -15,6 +15,7 @@ from typing import Any
 
 from og5_fmi.analysis.params import Machine
 from og5_fmi.analysis.rapid import RAPID, RapidMove, cube_corners, rapid_speed
+from og5_fmi.analysis.sampling import DEFAULT_SAMPLES, MAX_SAMPLES, UNCERTAINTY_SCHEMA
 from og5_fmi.analysis.toolpath import ToolPath
 from og5_fmi.analysis.trajectory import PAPER_CASES, MotionLaw, Trajectory, case_trajectory
 from og5_fmi.errors import Og5Error
@@ -36,10 +37,6 @@ __all__ = ["CASE_SCHEMA", "DEFAULT_SAMPLES", "MAX_NAME_BYTES", "MAX_SAMPLES",
            "UNCERTAINTY_SCHEMA", "CaseConfig", "StudyConfig", "StudyConfigError",
            "config_from_dict", "default_config", "load_config"]
 
-#: Draws of the verdict's probability by default (``[uncertainty] samples``; 0: none) and
-#: at most.
-DEFAULT_SAMPLES = 200
-MAX_SAMPLES = 100_000
 
 
 class StudyConfigError(Og5Error, ValueError):
@@ -228,11 +225,6 @@ _BUS = Schema(Field("file", str), Field("nominal_voltage", float, unit="V", gt=0
               Field("supply_peak_power", float, unit="W", gt=0.0))
 _MOTORS = Schema(Field("prismatic", str), Field("wrist", str), Field("prismatic_drive", str),
                  Field("wrist_drive", str))
-#: ``[uncertainty]``: the draws of every uncertain data value (og5_fmi.study.uncertainty);
-#: the sweep config reads the same table for its points.
-UNCERTAINTY_SCHEMA = Schema(Field("samples", int, ge=0, le=MAX_SAMPLES),
-                            Field("seed", int, ge=0),
-                            Field("method", str, choices=("lhs", "sobol")))
 #: ``[loads]``: the joint friction data file and which loads the study's machine carries.
 _LOADS = Schema(Field("file", str), Field("friction", bool), Field("preload", bool))
 

@@ -27,15 +27,15 @@ drawn: the verdict's probability is that of the per-axis checks.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from og5_fmi.analysis.catalog import BallScrew, Motor
+from og5_fmi.analysis.draws import Uncertain, space_of, values_by_owner
 from og5_fmi.analysis.sampling import scale_draws, unit_draws
-from og5_fmi.analysis.tolerance import Band, bands, machine_doc, with_values
+from og5_fmi.analysis.tolerance import bands, machine_doc, with_values
 from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
@@ -48,7 +48,7 @@ from og5_fmi.study.mechanics import axis_mechanics, load_inertias, static_loads
 from og5_fmi.study.prepare import Prepared
 
 __all__ = ["CLASSES", "DrawInputs", "DrawResults", "DrawnSet", "MotorSetUnderTest",
-           "ROBUST_PROBABILITY", "Uncertain", "drawn_set", "run_draws", "set_checks_of",
+           "ROBUST_PROBABILITY", "drawn_set", "run_draws", "set_checks_of",
            "uncertain_values"]
 
 #: Verdict classes: robust (passes at nominal and in >= 95 % of draws), fragile (passes at
@@ -57,22 +57,6 @@ CLASSES = ("robust", "fragile", "fails")
 
 #: The pass probability from which an axis that passes at nominal is robust.
 ROBUST_PROBABILITY = 0.95
-
-#: Values that follow another's relative deviation instead of being drawn (same object):
-#: the back-EMF constant the torque constant's (one magnet flux behind both), every element
-#: of a body's inertia tensor its first (the tensor scales as a whole, so a draw keeps it
-#: physical: positive definite, the triangle inequality).
-_TIED = ((re.compile(r"back_emf_constant"), "torque_constant"),
-         (re.compile(r"(inertia\.\w+\.inertia)\[[1-9]\]"), r"\1[0]"))
-
-
-def _leader(key: str) -> str | None:
-    """The key whose deviation ``key`` follows (None: drawn on its own)."""
-    for pattern, leader in _TIED:
-        if pattern.fullmatch(key):
-            return pattern.sub(leader, key)
-    return None
-
 
 @dataclass(frozen=True)
 class MotorSetUnderTest:
@@ -114,34 +98,6 @@ class DrawInputs:
     margins: SizingMargins
     reserve: float
     reference: Mapping[str, CosimResult]
-
-
-@dataclass(frozen=True)
-class Uncertain:
-    """One drawn value.
-
-    Attributes
-    ----------
-    path : str
-        Where it is in the data files: ``machine:inertia.m_carriage``,
-        ``catalogue:prismatic."NX430 EAF".torque_constant``, ``drives:"400V-5A".peak_current``,
-        ``catalogue:ball_screw.efficiency``, ``mechanics:ball_screw.preload``,
-        ``bus:bus.capacitance``.
-    owner : str
-        The object it belongs to: ``machine``, ``motor:<name>``, ``drive:<name>``,
-        ``screw``, ``mechanics``, ``bus``.
-    key : str
-        Its key in :func:`~og5_fmi.analysis.tolerance.bands` of that object.
-    band : Band
-    followers : tuple of (str, float)
-        The keys that take this value's relative deviation, with their nominal values.
-    """
-
-    path: str
-    owner: str
-    key: str
-    band: Band
-    followers: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -205,20 +161,6 @@ def _motor_path(m: Motor, key: str) -> str:
     return f'catalogue:{m.family}."{m.name}".{key}'
 
 
-def _space_of(owner: str, bs: Mapping[str, Band], path: Callable[[str], str],
-              keep: Callable[[str], bool] = lambda k: True) -> list[Uncertain]:
-    """The values of one object with a band of non-zero width, each with its followers."""
-    drawn = {k: b for k, b in bs.items() if b.width > 0 and keep(k)}
-    followers: dict[str, list[tuple[str, float]]] = {}
-    for k, b in bs.items():
-        lead = _leader(k)
-        if lead in drawn and drawn[lead].nominal != 0.0:
-            followers.setdefault(lead, []).append((k, b.nominal))
-    tied = {k for f in followers.values() for k, _ in f}
-    return [Uncertain(path(k), owner, k, b, tuple(followers.get(k, ())))
-            for k, b in drawn.items() if k not in tied]
-
-
 def _mechanics_keep(names: set[str]) -> Callable[[str], bool]:
     """Keep the mechanics values that concern the set: not other motors' brakes or gears."""
     def keep(k: str) -> bool:
@@ -234,34 +176,23 @@ def uncertain_values(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs
     """Every value behind ``mset`` with a band of non-zero width, in a fixed order: the
     machine, each motor model and drive model of the set (first joint first), the screw,
     the mechanics data, the bus."""
-    space = _space_of("machine", bands(prep.machine, machine_doc(prep.machine)),
+    space = space_of("machine", bands(prep.machine, machine_doc(prep.machine)),
                       lambda k: f"machine:{k}")
     seen: set[str] = set()
     for m in mset.motors:
         if "motor:" + m.name not in seen:
             seen.add("motor:" + m.name)
-            space += _space_of("motor:" + m.name, bands(m), lambda k, m=m: _motor_path(m, k))
+            space += space_of("motor:" + m.name, bands(m), lambda k, m=m: _motor_path(m, k))
         d = m.drive
         if d is not None and "drive:" + d.name not in seen:
             seen.add("drive:" + d.name)
-            space += _space_of("drive:" + d.name, bands(d), lambda k, d=d: f'drives:"{d.name}".{k}')
-    space += _space_of("screw", bands(mset.screws[0]), lambda k: f"catalogue:ball_screw.{k}")
+            space += space_of("drive:" + d.name, bands(d), lambda k, d=d: f'drives:"{d.name}".{k}')
+    space += space_of("screw", bands(mset.screws[0]), lambda k: f"catalogue:ball_screw.{k}")
     names = {m.name for m in mset.motors}
-    space += _space_of("mechanics", bands(inputs.mechanics), lambda k: f"mechanics:{k}",
+    space += space_of("mechanics", bands(inputs.mechanics), lambda k: f"mechanics:{k}",
                        _mechanics_keep(names))
-    space += _space_of("bus", bands(inputs.bus), lambda k: f"bus:{k}")
+    space += space_of("bus", bands(inputs.bus), lambda k: f"bus:{k}")
     return space
-
-
-def _by_owner(space: Sequence[Uncertain], row: np.ndarray) -> dict[str, dict[str, float]]:
-    """The drawn values by owner and key, the followers moved with their leaders."""
-    out: dict[str, dict[str, float]] = {}
-    for u, x in zip(space, row, strict=True):
-        vals = out.setdefault(u.owner, {})
-        vals[u.key] = float(x)
-        for key, nominal in u.followers:
-            vals[key] = nominal * float(x) / u.band.nominal
-    return out
 
 
 def drawn_set(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs,
@@ -269,7 +200,7 @@ def drawn_set(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs,
               ) -> DrawnSet:
     """The system of one draw ``row`` (values in ``space`` order; the nominal values give the
     set as verified). ``doc``: the machine's parsed file (read once by the caller)."""
-    vals = _by_owner(space, row)
+    vals = values_by_owner(space, row)
     machine = with_values(prep.machine, vals.get("machine", {}),
                           doc if doc is not None else machine_doc(prep.machine))
     bus = with_values(inputs.bus, vals.get("bus", {}))

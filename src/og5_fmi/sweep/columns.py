@@ -6,7 +6,7 @@ Definitions of the metrics: :mod:`og5_fmi.sweep.evaluate`.
 from __future__ import annotations
 
 __all__ = ["COLUMNS", "INT_COLUMNS", "KEY_COLUMNS", "LOOP_COLUMNS", "METRIC_COLUMNS",
-           "OBJECTIVES", "TEXT_COLUMNS", "UTIL_COLUMNS", "sweep_columns"]
+           "OBJECTIVES", "TEXT_COLUMNS", "UNCERTAINTY_COLUMNS", "UTIL_COLUMNS", "sweep_columns"]
 
 _AX = range(1, 6)
 #: Identification columns of a point (placement and design).
@@ -40,9 +40,16 @@ OBJECTIVES = METRIC_COLUMNS + UTIL_COLUMNS + LOOP_COLUMNS
 TEXT_COLUMNS = {"prismatic_motor", "wrist_motor", "reason", "loop_reason"}
 
 
-def sweep_columns(closed_loop: bool) -> tuple[str, ...]:
+#: With ``[uncertainty] samples``: the share of the point's draws whose closed loop follows
+#: with ``loop_max_utilisation <= 100`` [1], and that utilisation's 95 % percentile [%].
+UNCERTAINTY_COLUMNS = ("pass_probability", "loop_util_p95")
+
+
+def sweep_columns(closed_loop: bool, uncertainty: bool = False) -> tuple[str, ...]:
     """The columns of a sweep's ``points`` table: :data:`COLUMNS`, and with the closed loop
     ``loop_reason`` ("" when the loop finished, else why not; NULL when it did not run)
-    and :data:`LOOP_COLUMNS` (an open-loop store keeps the layout of earlier versions)."""
-    return COLUMNS + (("loop_reason",) + LOOP_COLUMNS if closed_loop else ())
+    and :data:`LOOP_COLUMNS` (an open-loop store keeps the layout of earlier versions), and
+    with draws :data:`UNCERTAINTY_COLUMNS`."""
+    return COLUMNS + (("loop_reason",) + LOOP_COLUMNS if closed_loop else ()) + (
+        UNCERTAINTY_COLUMNS if closed_loop and uncertainty else ())
 INT_COLUMNS = {"point", "placement", "feasible"}

@@ -25,6 +25,7 @@ import numpy as np
 
 from og5_fmi.analysis.catalog import default_catalog_file
 from og5_fmi.analysis.params import Machine, default_machine_file
+from og5_fmi.analysis.sampling import UNCERTAINTY_SCHEMA
 from og5_fmi.analysis.trajectory import PAPER_CASES, MotionLaw, Trajectory, paper_case
 from og5_fmi.schema import (
     MAX_PATH_SAMPLES,
@@ -56,7 +57,7 @@ class SweepError(ConfigError):
 
 # ============================================================== the TOML layout
 
-_SECTIONS = ("trajectory", "placement", "design", "objectives", "files", "run")
+_SECTIONS = ("trajectory", "placement", "design", "objectives", "files", "run", "uncertainty")
 _TRAJECTORY = Schema(
     Field("case", str, choices=PAPER_CASES), Field("radius", float, unit="m", gt=0.0),
     Field("speed", float, unit="m/s", gt=0.0), Field("law", str, choices=("constant", "smooth")),
@@ -112,7 +113,8 @@ def _section(doc: Mapping[str, Any], name: str, source: str) -> tuple[dict[str, 
     where = f"{source} [{name}]"
     table = dict(subtable(doc, name, source, SweepError))
     schema = {"trajectory": _TRAJECTORY, "placement": _PLACEMENT, "design": _DESIGN,
-              "objectives": _OBJECTIVES, "files": _FILES, "run": _RUN}[name]
+              "objectives": _OBJECTIVES, "files": _FILES, "run": _RUN,
+              "uncertainty": UNCERTAINTY_SCHEMA}[name]
     known = (schema.keys() if schema else []) + list(_AXES.get(name, {})) \
         + list(_NAME_LISTS.get(name, ()))
     check_keys(table, known, where, SweepError)
@@ -148,6 +150,9 @@ def _parse_sections(doc: Mapping[str, Any], source: str) -> dict[str, Any]:
                for k, v in vals.items()})
     fi, where = _section(doc, "files", source)
     kw.update(_FILES.read(fi, where, SweepError))
+    un, where = _section(doc, "uncertainty", source)
+    kw.update({f"uncertainty_{k}": v for k, v in
+               UNCERTAINTY_SCHEMA.read(un, where, SweepError).items()})
     return kw
 
 
@@ -256,6 +261,10 @@ class SweepConfig:
         (:data:`~og5_fmi.sweep.columns.LOOP_COLUMNS`).
     closed_loop_dt : float
         Communication step of the closed loop [s].
+    uncertainty_samples, uncertainty_seed, uncertainty_method : int, int, str
+        ``[uncertainty]``: draws per point of the point's data (machine, motors, screw) from
+        their bands, each run in the closed loop (needs ``closed_loop``), storing
+        ``pass_probability`` and ``loop_util_p95`` (0: none).
     machine, catalog : str
         Parameter files ("" for the defaults).
     backend : str
@@ -287,6 +296,9 @@ class SweepConfig:
     pareto_require_sized: bool = False
     closed_loop: bool = False
     closed_loop_dt: float = 1e-3
+    uncertainty_samples: int = 0
+    uncertainty_seed: int = 0
+    uncertainty_method: str = "lhs"
     machine: str = ""
     catalog: str = ""
     backend: str = "numpy"
@@ -317,6 +329,9 @@ class SweepConfig:
         if loop and not self.closed_loop:
             raise SweepError(f"objectives {', '.join(dict.fromkeys(loop))} are closed-loop "
                              "figures: set closed_loop = true in [design]")
+        if self.uncertainty_samples and not self.closed_loop:
+            raise SweepError("[uncertainty] samples: the draws run each point's closed loop; "
+                             "set closed_loop = true in [design]")
         if not (math.isfinite(self.closed_loop_dt) and 0 < self.closed_loop_dt <= 0.01):
             raise SweepError(f"design.closed_loop_dt must be in (0, 0.01] s, "
                              f"got {self.closed_loop_dt}")
@@ -360,6 +375,9 @@ class SweepConfig:
         d = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
         if not self.closed_loop:  # the hash of an open-loop config is that of earlier versions
             del d["closed_loop"], d["closed_loop_dt"]
+        if not self.uncertainty_samples:  # as are those of configs without draws
+            for k in ("samples", "seed", "method"):
+                del d[f"uncertainty_{k}"]
         d["machine_sha256"] = _file_sha(self.machine_path(), "[files] machine parameter file")
         d["catalog_sha256"] = _file_sha(self.catalog_path(), "[files] motor catalogue")
         d["schema_version"] = SCHEMA_VERSION

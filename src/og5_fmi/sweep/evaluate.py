@@ -77,6 +77,7 @@ from og5_fmi.sweep.columns import (
     KEY_COLUMNS,
     LOOP_COLUMNS,
     METRIC_COLUMNS,
+    UNCERTAINTY_COLUMNS,
     UTIL_COLUMNS,
     sweep_columns,
 )
@@ -324,12 +325,14 @@ def evaluate_chunk(config_json: str, points: Sequence[int]) -> list[tuple]:
                         + (None,) * (len(METRIC_COLUMNS) + len(UTIL_COLUMNS)))
     if cfg.closed_loop:
         loops = loop_values(ctx, [r[0] for r in rows if r[len(KEY_COLUMNS)] == 1])
-        rows = [r + loops.get(r[0], (None,) * (1 + len(LOOP_COLUMNS))) for r in rows]
+        width = 1 + len(LOOP_COLUMNS) + (len(UNCERTAINTY_COLUMNS) if cfg.uncertainty_samples
+                                         else 0)
+        rows = [r + loops.get(r[0], (None,) * width) for r in rows]
     return rows
 
 
 def evaluate_point(config: SweepConfig, point: int) -> dict[str, Any]:
     """One point evaluated on its own (reference for tests; column -> value, the columns of
     :func:`~og5_fmi.sweep.columns.sweep_columns`)."""
-    return dict(zip(sweep_columns(config.closed_loop),
+    return dict(zip(sweep_columns(config.closed_loop, bool(config.uncertainty_samples)),
                     evaluate_chunk(config.to_json(), [point])[0], strict=True))

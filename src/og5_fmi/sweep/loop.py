@@ -16,6 +16,11 @@ design's gear ratio) on the mechanism FMU
     and ``loop_max_utilisation`` [%]: the open-loop utilisations' definitions
     (:func:`~og5_fmi.sweep.point.utilisation`) on the closed loop's motor torque, motor
     speed and load effort.
+``pass_probability`` [1], ``loop_util_p95`` [%]
+    With ``[uncertainty] samples = N``: the share of N draws of the point's data (machine,
+    motors, screw; :func:`point_draws`, seeded by ``seed + point``) whose loop follows with
+    ``loop_max_utilisation <= 100``, and that utilisation's 95 % percentile (NULL where the
+    point's own loop did not finish).
 ``loop_reason``
     "" when the loop finished; else the :class:`~og5_fmi.cosim.CosimError` (which joint,
     when) and the point's loop columns are NULL; NULL for an infeasible point (not run).
@@ -28,15 +33,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
+from og5_fmi.analysis.draws import space_of, values_by_owner
+from og5_fmi.analysis.sampling import percentiles, scale_draws, unit_draws
+from og5_fmi.analysis.tolerance import bands, machine_doc, with_values
 from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs
+from og5_fmi.errors import Og5Error
 from og5_fmi.sizing import loop_figures
 from og5_fmi.sweep.columns import LOOP_COLUMNS
 from og5_fmi.sweep.point import PlacedPath, design_motors, utilisation
 
-__all__ = ["loop_metrics", "loop_values", "point_spec"]
+__all__ = ["loop_metrics", "loop_values", "point_draws", "point_spec"]
 
 
 def point_spec(ctx, point: int) -> LoopSpec:
@@ -82,9 +92,53 @@ def _row(spec: LoopSpec, r: CosimResult | CosimError) -> tuple:
 
 
 def loop_values(ctx, points: Sequence[int]) -> dict[int, tuple]:
-    """``point -> (loop_reason, *LOOP_COLUMNS)`` of the (feasible) ``points``, their loops
-    run together (one failing loop does not stop the others; one thread: the sweep's
-    parallelism is its worker processes)."""
+    """``point -> (loop_reason, *LOOP_COLUMNS[, *UNCERTAINTY_COLUMNS])`` of the (feasible)
+    ``points``, their loops run together (one failing loop does not stop the others; one
+    thread: the sweep's parallelism is its worker processes); with ``[uncertainty]
+    samples``, each finished point's draws (:func:`point_draws`)."""
+    cfg = ctx.config
     specs = [point_spec(ctx, k) for k in points]
-    return {int(k): _row(s, r)
-            for k, s, r in zip(points, specs, closed_loop_runs(specs, threads=1), strict=True)}
+    out = {int(k): _row(s, r)
+           for k, s, r in zip(points, specs, closed_loop_runs(specs, threads=1), strict=True)}
+    if cfg.uncertainty_samples:
+        doc = machine_doc(ctx.machine)
+        for k, s in zip(points, specs, strict=True):
+            row = out[int(k)]
+            out[int(k)] = row + ((None, None) if row[0] else point_draws(
+                ctx, s, cfg.uncertainty_samples, cfg.uncertainty_seed + int(k),
+                cfg.uncertainty_method, doc))
+    return out
+
+
+def point_draws(ctx, spec: LoopSpec, samples: int, seed: int, method: str = "lhs",
+                doc=None) -> tuple[float, float | None]:
+    """``(pass_probability, loop_util_p95)`` of one point: ``samples`` draws of its machine
+    (masses, inertias, friction), its two motor models and its screw from their bands (one
+    draw per data sheet, as in the study's :mod:`og5_fmi.study.uncertainty`), each run in
+    the closed loop; a draw passes when its loop follows with ``loop_max_utilisation <= 100``.
+    A draw the data classes refuse is left out; None: none was left."""
+    pm, wm = spec.motors[0], spec.motors[3]
+    doc = doc if doc is not None else machine_doc(ctx.machine)
+    space = (space_of("machine", bands(spec.machine, doc), lambda k: f"machine:{k}")
+             + space_of("motor:" + pm.name, bands(pm), lambda k: f"{pm.name}:{k}")
+             + space_of("motor:" + wm.name, bands(wm), lambda k: f"{wm.name}:{k}")
+             + space_of("screw", bands(ctx.screw), lambda k: f"ball_screw:{k}"))
+    u = unit_draws(samples, len(space), seed, method)
+    drawn = []
+    for row in scale_draws(u, [x.band.low for x in space], [x.band.high for x in space]):
+        v = values_by_owner(space, row)
+        try:
+            p, w = (with_values(m, v.get("motor:" + m.name, {})) for m in (pm, wm))
+            drawn.append(replace(spec, machine=with_values(spec.machine, v.get("machine", {}),
+                                                           doc),
+                                 motors=(p,) * 3 + (w,) * 2,
+                                 screw=with_values(spec.screw, v.get("screw", {}))))
+        except (Og5Error, ValueError):
+            continue
+    if not drawn:
+        return None, None
+    util = np.array([loop_metrics(r, d.motors)["loop_max_utilisation"]
+                     if isinstance(r, CosimResult) else np.inf
+                     for d, r in zip(drawn, closed_loop_runs(drawn, threads=1), strict=True)])
+    p95 = percentiles(util, (95.0,))[0]
+    return float(np.mean(util <= 100.0)), p95

@@ -98,7 +98,7 @@ class SweepStore:
         self.path = Path(path)
         self.config_json = config.to_json()
         self.config_hash = hashlib.sha256(self.config_json.encode()).hexdigest()
-        self.columns = sweep_columns(config.closed_loop)
+        self.columns = sweep_columns(config.closed_loop, bool(config.uncertainty_samples))
         self._lock = _lock(self.path)  # before the file is opened or written
         self._db = None
         try:
