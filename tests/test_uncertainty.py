@@ -21,16 +21,12 @@ from og5_fmi.analysis.sampling import (
 from og5_fmi.analysis.tolerance import Band, machine_doc
 from og5_fmi.cosim import LoopSpec, run_cosim
 from og5_fmi.model.names import JOINTS
-from og5_fmi.sizing import load_mechanics
 from og5_fmi.sizing.amplifier import overload_integral
-from og5_fmi.study import config_from_dict, prepare, run_study
+from og5_fmi.study import config_from_dict, run_study
 from og5_fmi.study.confidence import axis_class, noise_level, set_uncertainty
 from og5_fmi.study.config import StudyConfigError
-from og5_fmi.study.electrical import electrical_inputs
-from og5_fmi.study.run import _configured_drives, _margins
+from og5_fmi.study.run import prepare_draws
 from og5_fmi.study.uncertainty import (
-    DrawInputs,
-    MotorSetUnderTest,
     _loops,
     drawn_set,
     run_draws,
@@ -126,16 +122,8 @@ def setup(fmus):
                             "uncertainty": {"samples": 0},
                             "case": [{"name": "arc", "paper": "traj1-phi45",
                                       "radius": 0.1}]})
-    prep = prepare(cfg, fmus["Og5InverseDynamics"])
-    elec = electrical_inputs(cfg)
-    margins = _margins(cfg)
-    prep, _ = _configured_drives(prep, elec, margins)
-    from og5_fmi.study.candidates import set_runner
-
-    results = set_runner(prep)(tuple(prep.motors))
-    inputs = DrawInputs(load_mechanics(), elec.bus, margins, cfg.reserve, results)
-    mset = MotorSetUnderTest("configured", tuple(prep.motors), (prep.catalog.ball_screw,) * 3)
-    return prep, inputs, mset, results
+    prep, inputs, mset = prepare_draws(cfg, fmus["Og5InverseDynamics"])
+    return prep, inputs, mset, inputs.reference
 
 
 def test_space_ties_physical_pairs(setup):
@@ -239,8 +227,8 @@ def test_widening_a_binding_band_turns_robust_into_fragile(setup):
 def test_same_seed_same_figures_other_seed_within_the_error(setup):
     prep, inputs, mset, _ = setup
     a = set_uncertainty(run_draws(prep, mset, inputs, 24, 11))
-    b = set_uncertainty(run_draws(prep, mset, inputs, 24, 11))
-    assert a == b
+    b = set_uncertainty(run_draws(prep, mset, inputs, 24, 11, chunk=7, workers=2))
+    assert a == b  # and neither chunks nor worker processes change a figure
     c = set_uncertainty(run_draws(prep, mset, inputs, 24, 12))
     for j in JOINTS:
         pa, pc = a["axes"][j]["probability"], c["axes"][j]["probability"]

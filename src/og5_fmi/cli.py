@@ -221,8 +221,8 @@ def _count(name: str, lo: int, hi: int):
     return parse
 
 
-_samples = _count("--samples", 0, MAX_SAMPLES)
-_seed = _count("--seed", 0, 2**63 - 1)
+_draw_count = _count("--samples", 0, MAX_SAMPLES)
+_draw_seed = _count("--seed", 0, 2**63 - 1)
 
 
 def _offset(text: str) -> tuple[float, float, float]:
@@ -344,10 +344,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                "Og5InverseDynamics.fmu in the build-fmu "
                                                "folder, built on first use)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--samples", type=_samples, default=None,
+    p.add_argument("--samples", type=_draw_count, default=None,
                    help="draws of every uncertain data value for the verdict's probability "
                         f"(default [uncertainty] samples, else {DEFAULT_SAMPLES}; 0: none)")
-    p.add_argument("--seed", type=_seed, default=None,
+    p.add_argument("--seed", type=_draw_seed, default=None,
                    help="seed of the draws (default [uncertainty] seed, else 0)")
     p.set_defaults(func=cmd_study)
     p = sub.add_parser("system", help="the closed loop as an SSP (og5_closed_loop.ssp) for "

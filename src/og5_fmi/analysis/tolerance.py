@@ -388,16 +388,27 @@ def bands(obj: Any, doc: Mapping[str, Any] | None = None,
             for k, _, v, src, base in _entries(_items(obj, doc))}
 
 
-def _set(obj: Any, path: tuple, value: float) -> Any:
-    """``obj`` with the value at ``path`` replaced (dataclasses rebuilt, so they re-check)."""
-    if not path:
-        return value
-    step, rest = path[0], path[1:]
-    if isinstance(step, int):
-        return (*obj[:step], _set(obj[step], rest, value), *obj[step + 1:])
-    if isinstance(step, tuple):
-        return {**obj, step[1]: _set(obj[step[1]], rest, value)}
-    return dataclasses.replace(obj, **{step: _set(getattr(obj, step), rest, value)})
+def _set(obj: Any, paths: Mapping[tuple, float]) -> Any:
+    """``obj`` with the value at each path replaced, each object on the way rebuilt once
+    (dataclasses through :func:`dataclasses.replace`, so they re-check)."""
+    if () in paths:
+        return paths[()]
+    heads: dict[Any, dict[tuple, float]] = {}
+    for path, value in paths.items():
+        heads.setdefault(path[0], {})[path[1:]] = value
+    items, fields = {}, {}
+    for step, rest in heads.items():
+        if isinstance(step, int):
+            items[step] = _set(obj[step], rest)
+        elif isinstance(step, tuple):
+            items[step[1]] = _set(obj[step[1]], rest)
+        else:
+            fields[step] = _set(getattr(obj, step), rest)
+    if isinstance(obj, tuple):
+        return tuple(items.get(i, x) for i, x in enumerate(obj))
+    if isinstance(obj, Mapping):
+        return {**obj, **items}
+    return dataclasses.replace(obj, **fields)
 
 
 def with_values(obj: Any, values: Mapping[str, float],
@@ -429,6 +440,4 @@ def with_values(obj: Any, values: Mapping[str, float],
     if unknown:
         raise ParameterError(f"with_values: {type(obj).__name__} has no value {unknown[0]!r}"
                              f" (keys as bands() gives them)")
-    for k, v in values.items():
-        obj = _set(obj, paths[k], float(v))
-    return obj
+    return _set(obj, {paths[k]: float(v) for k, v in values.items()}) if values else obj

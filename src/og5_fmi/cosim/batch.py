@@ -216,7 +216,8 @@ def _structured(rows: np.ndarray) -> np.ndarray:
 def _prepare(run: BatchRun, lib, cat: Catalog, machines: dict) -> _Prepared | CosimError:
     """run_cosim's set-up of ``run`` (start at rest on the reference, M_ii lumped, drives
     tuned), or the error it meets there; ``machines`` caches :func:`_parameters` by
-    machine (the runs of a sweep share one)."""
+    machine (the runs of a sweep share one) and the sampled reference by trajectory, step
+    and geometry (the draws of a study share them: only masses and data sheets vary)."""
     dt, machine = run.dt, run.machine
     if id(machine) not in machines:
         machines[id(machine)] = (machine, _parameters(machine))  # keep it alive: id is unique
@@ -226,7 +227,11 @@ def _prepare(run: BatchRun, lib, cat: Catalog, machines: dict) -> _Prepared | Co
                           _variable_in(problem), _result(np.zeros((0, 51))))
     L = machine.geometry.L
     n = int(math.floor(run.trajectory.duration / dt + 1e-9)) + 1
-    rows, q, dq, ddq = reference_arrays(run.trajectory, np.arange(n) * dt, machine.geometry)
+    key = ("reference", id(run.trajectory), n, dt, machine.geometry)
+    if key not in machines:  # the trajectory kept alive with it: its id stays unique
+        machines[key] = (run.trajectory, reference_arrays(run.trajectory, np.arange(n) * dt,
+                                                          machine.geometry))
+    rows, q, dq, ddq = machines[key][1]
     q0, _, _ = joint_reference(rows[0].tolist(), L)
     try:
         tool0, tools = tool_rows(run.f_tool, n)

@@ -5,7 +5,9 @@
 the sizing, the motor selection and its closed-loop verification and the monolithic
 reference, and returns a :class:`StudyResult` holding everything, including the
 ``summary.json`` document (:mod:`~og5_fmi.study.summary`). Nothing here writes files: the
-report layer (:func:`og5_fmi.report.write_study`) does.
+report layer (:func:`og5_fmi.report.write_study`) does. How sure the verdict is: the draws
+of every uncertain data value (:func:`run_draws`, :mod:`~og5_fmi.study.uncertainty`) and
+what they say (:func:`set_uncertainty`, :mod:`~og5_fmi.study.confidence`).
 """
 
 from og5_fmi.study.axes import failure_drivers, families, select_axes, size_axes, transmission
@@ -15,6 +17,7 @@ from og5_fmi.study.candidates import (
     select_closed_loop_axes,
     verify_selection,
 )
+from og5_fmi.study.confidence import set_uncertainty, uncertainty_summary
 from og5_fmi.study.config import (
     CASE_SCHEMA,
     CaseConfig,
@@ -27,14 +30,14 @@ from og5_fmi.study.config import (
 from og5_fmi.study.prepare import REPORT_SAMPLES, Prepared, check_trajectory, prepare
 from og5_fmi.study.progress import Progress
 from og5_fmi.study.result import CaseResult, StudyResult
-from og5_fmi.study.run import run_study
+from og5_fmi.study.run import prepare_draws, run_study
 from og5_fmi.study.summary import SCHEMA, compare_runs, figure_paths, study_summary
+from og5_fmi.study.uncertainty import DrawInputs, DrawResults, MotorSetUnderTest, run_draws
 
-__all__ = ["CASE_SCHEMA", "REPORT_SAMPLES", "SCHEMA", "CaseConfig", "CaseResult", "Prepared",
-           "Progress", "StudyConfig", "StudyConfigError", "StudyResult", "VerificationError",
-           "Verified",
-           "check_trajectory", "compare_runs", "config_from_dict", "default_config",
-           "failure_drivers", "families", "figure_paths", "load_config", "prepare",
-           "run_study", "select_axes", "select_closed_loop_axes", "size_axes", "study_summary",
-           "transmission",
-           "verify_selection"]
+__all__ = ["CASE_SCHEMA", "CaseConfig", "CaseResult", "DrawInputs", "DrawResults",
+           "MotorSetUnderTest", "Prepared", "Progress", "REPORT_SAMPLES", "SCHEMA", "StudyConfig",
+           "StudyConfigError", "StudyResult", "VerificationError", "Verified", "check_trajectory",
+           "compare_runs", "config_from_dict", "default_config", "failure_drivers", "families",
+           "figure_paths", "load_config", "prepare", "prepare_draws", "run_draws", "run_study",
+           "select_axes", "select_closed_loop_axes", "set_uncertainty", "size_axes",
+           "study_summary", "transmission", "uncertainty_summary", "verify_selection"]

@@ -61,10 +61,10 @@ from og5_fmi.study.prepare import REPORT_SAMPLES, Prepared, prepare
 from og5_fmi.study.progress import Progress
 from og5_fmi.study.result import CaseResult, StudyResult
 from og5_fmi.study.summary import compare_runs, study_summary, tornado_paths
-from og5_fmi.study.uncertainty import DrawInputs
+from og5_fmi.study.uncertainty import DrawInputs, MotorSetUnderTest
 from og5_fmi.study.verdict import verdict_summary
 
-__all__ = ["run_study"]
+__all__ = ["prepare_draws", "run_study"]
 
 
 def _monolithic_job(args):
@@ -134,6 +134,24 @@ def _configured_drives(prep: Prepared, elec_in: ElectricalInputs, margins: Sizin
                               (u_min, u_max), margins, cfg.reserve)
     motors = tuple(equip(m, d, u_min) for m, d in zip(prep.motors, rounds.drives, strict=True))
     return replace(prep, motors=motors), rounds
+
+
+def prepare_draws(config: StudyConfig | None = None, fmu: str | Path | None = None
+                  ) -> tuple[Prepared, DrawInputs, MotorSetUnderTest]:
+    """What :func:`~og5_fmi.study.uncertainty.run_draws` needs for the configured set of a
+    study, without the rest of the study: the prepared study with the configured motors
+    equipped with their drives (their drive rounds run), the draws' inputs (on the
+    configured loops) and the set (benchmarks and scripts that draw more, or differently).
+    """
+    config = config or default_config()
+    prep = prepare(config, fmu)
+    elec_in = electrical_inputs(config)
+    margins = _margins(config)
+    prep, _ = _configured_drives(prep, elec_in, margins)
+    results = set_runner(prep)(tuple(prep.motors))
+    inputs = DrawInputs(load_mechanics(), elec_in.bus, margins, config.reserve, results)
+    return prep, inputs, MotorSetUnderTest("configured", tuple(prep.motors),
+                                           (prep.catalog.ball_screw,) * 3)
 
 
 def _uncertainty_stages(config: StudyConfig) -> int:

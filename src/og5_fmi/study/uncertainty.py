@@ -27,7 +27,9 @@ drawn: the verdict's probability is that of the per-axis checks.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -39,6 +41,7 @@ from og5_fmi.analysis.tolerance import bands, machine_doc, with_values
 from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
+from og5_fmi.processes import terminate_pool, worker_init
 from og5_fmi.sizing import Check, SizingMargins
 from og5_fmi.sizing.bus import BusParameters
 from og5_fmi.sizing.mechanics_data import Mechanics
@@ -241,8 +244,10 @@ def set_checks_of(d: DrawnSet, inputs: DrawInputs, results: Mapping[str, CosimRe
     return out
 
 
-def _loops(sets: Sequence[DrawnSet]) -> list[dict[str, CosimResult | CosimError]]:
-    """Every case's loop of every drawn set, in one batch."""
+def _loops(sets: Sequence[DrawnSet], threads: int | None = None
+           ) -> list[dict[str, CosimResult | CosimError]]:
+    """Every case's loop of every drawn set, in one batch (``threads``: the batch engine's,
+    default the CPU count)."""
     if not sets:
         return []
     cases = list(sets[0].prep.trajectories)
@@ -251,12 +256,13 @@ def _loops(sets: Sequence[DrawnSet]) -> list[dict[str, CosimResult | CosimError]
         for c in cases:
             jobs.append((d.motors, c, d.screws))
             preps.append(d.prep)
-    runs = _run_jobs(preps, jobs)
+    runs = _run_jobs(preps, jobs, threads)
     n = len(cases)
     return [dict(zip(cases, runs[k * n:(k + 1) * n], strict=True)) for k in range(len(sets))]
 
 
-def _run_jobs(preps: Sequence[Prepared], jobs: Sequence[tuple]) -> list:
+def _run_jobs(preps: Sequence[Prepared], jobs: Sequence[tuple], threads: int | None = None
+              ) -> list:
     """:func:`run_loops` of jobs that each carry their own (drawn) machine: grouped by
     ``prep`` object, so one batch still runs them all."""
     specs = []
@@ -264,7 +270,7 @@ def _run_jobs(preps: Sequence[Prepared], jobs: Sequence[tuple]) -> list:
         specs.append(LoopSpec(p.trajectories[case], p.machine, motors, dt=p.config.dt,
                               fmu_path=p.fmu, catalog=p.catalog, screw=screws,
                               f_tool=p.f_tool.get(case, (0.0, 0.0, 0.0))))
-    return closed_loop_runs(specs)
+    return closed_loop_runs(specs, threads=threads)
 
 
 class _Table:
@@ -279,50 +285,88 @@ class _Table:
         self.valid = {j: np.zeros(n, dtype=bool) for j in JOINTS}
         self.failures = dict.fromkeys(JOINTS, 0)
 
-    def put(self, k: int, checks: Mapping[str, tuple[Check, ...]]) -> None:
+    def put(self, k: int, checks: Mapping[str, Sequence[tuple[str, float, float, bool]]]
+            ) -> None:
+        """Draw ``k``'s checks per joint, each ``(name, utilisation, allowed, ok)``."""
         for j, cs in checks.items():
-            for c in cs:
-                if c.name in self.util[j]:
-                    self.util[j][c.name][k] = c.utilisation
-                    self.allowed[j][c.name][k] = c.allowed
-                    self.ok[j][c.name][k] = c.ok
-            self.passed[j][k] = all(c.ok for c in cs)
+            for name, util, allowed, ok in cs:
+                if name in self.util[j]:
+                    self.util[j][name][k] = util
+                    self.allowed[j][name][k] = allowed
+                    self.ok[j][name][k] = ok
+            self.passed[j][k] = all(c[3] for c in cs)
             self.valid[j][k] = True
 
-    def fail(self, k: int, err: CosimError) -> None:
-        """A loop that could not follow on joint ``err.variable``: that joint fails this
-        draw; the others do not count (their loops stopped with it)."""
-        self.valid[err.variable][k] = True
-        self.failures[err.variable] += 1
+    def fail(self, k: int, joint: str) -> None:
+        """A loop that could not follow on ``joint``: that joint fails this draw; the others
+        do not count (their loops stopped with it)."""
+        self.valid[joint][k] = True
+        self.failures[joint] += 1
+
+    def apply(self, records: Sequence[tuple], rejected: list[str]) -> None:
+        """The records of :func:`_evaluate`, in order."""
+        for kind, k, what in records:
+            if kind == "checks":
+                self.put(k, what)
+            elif kind == "failed":
+                self.fail(k, what)
+            else:
+                rejected.append(f"draw {k}: {what}")
 
 
-def _evaluate(prep, mset, inputs, space, rows, doc, table: _Table, first: int,
-              rejected: list[str]) -> None:
-    """Draws ``rows`` (numbered from ``first``): built, run in one batch, checked."""
+def _evaluate(args: tuple) -> list[tuple]:
+    """Draws ``rows`` (numbered from ``first``): built, run in one batch, checked; one record
+    per draw: ``("checks", k, {joint: [(name, utilisation, allowed, ok), ...]})``,
+    ``("failed", k, joint)`` (a loop that could not follow) or ``("rejected", k, why)``.
+    A pure function of its arguments (it runs in worker processes too)."""
+    prep, mset, inputs, space, rows, first, threads = args
+    doc = machine_doc(prep.machine)
+    out: list[tuple] = []
     built: list[tuple[int, DrawnSet]] = []
     for k, row in enumerate(rows, start=first):
         try:
             built.append((k, drawn_set(prep, mset, inputs, space, row, doc)))
         except (Og5Error, ValueError) as exc:
-            rejected.append(f"draw {k}: {exc}")
-    for (k, d), runs in zip(built, _loops([d for _, d in built]), strict=True):
+            out.append(("rejected", k, str(exc)))
+    for (k, d), runs in zip(built, _loops([d for _, d in built], threads), strict=True):
         err = next((r for r in runs.values() if isinstance(r, CosimError)), None)
-        if err is not None and err.variable in JOINTS:
-            table.fail(k, err)
-            continue
-        if err is not None:  # not a divergence: the FMU refused the drawn system
-            rejected.append(f"draw {k}: {err}")
+        if err is not None:  # a divergence fails its joint; else the FMU refused the system
+            out.append(("failed", k, err.variable) if err.variable in JOINTS
+                       else ("rejected", k, str(err)))
             continue
         try:
-            table.put(k, set_checks_of(d, inputs, runs))
+            checks = set_checks_of(d, inputs, runs)
         except (Og5Error, ValueError) as exc:
-            rejected.append(f"draw {k}: {exc}")
+            out.append(("rejected", k, str(exc)))
+            continue
+        out.append(("checks", k, {j: [(c.name, c.utilisation, c.allowed, bool(c.ok))
+                                      for c in cs] for j, cs in checks.items()}))
+    return sorted(out, key=lambda r: r[1])
+
+
+def _chunks(prep, mset, inputs, space, values, chunk: int, threads: int | None):
+    for first in range(0, len(values), chunk):
+        yield (prep, mset, inputs, space, values[first:first + chunk], first, threads)
+
+
+def _map(tasks, workers: int):
+    """``_evaluate`` over ``tasks``, in this process or in ``workers`` processes (in order;
+    the workers die with this process)."""
+    if not workers:
+        yield from map(_evaluate, tasks)
+        return
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=worker_init,
+                               initargs=(os.getpid(),))
+    try:
+        yield from pool.map(_evaluate, tasks)
+    finally:
+        terminate_pool(pool)
 
 
 def run_draws(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs, samples: int,
               seed: int, method: str = "lhs", chunk: int = 64,
               progress: Callable[[int], None] | None = None,
-              space: Sequence[Uncertain] | None = None) -> DrawResults:
+              space: Sequence[Uncertain] | None = None, workers: int = 0) -> DrawResults:
     """The checks of ``samples`` draws of ``mset``'s data.
 
     Parameters
@@ -343,6 +387,9 @@ def run_draws(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs, sampl
     space : sequence of Uncertain, optional
         The values to draw (default :func:`uncertain_values`; a test may narrow or widen
         bands here).
+    workers : int
+        Worker processes for the chunks (0: in this process, the loops on the batch
+        engine's threads); the figures do not depend on it.
 
     Returns
     -------
@@ -360,11 +407,13 @@ def run_draws(prep: Prepared, mset: MotorSetUnderTest, inputs: DrawInputs, sampl
     u = unit_draws(samples, len(space), seed, method)
     values = scale_draws(u, [s.band.low for s in space], [s.band.high for s in space])
     table, rejected = _Table(samples, nominal), []
-    for first in range(0, samples, chunk):
-        _evaluate(prep, mset, inputs, space, values[first:first + chunk], doc, table, first,
-                  rejected)
+    done = 0
+    for records in _map(_chunks(prep, mset, inputs, space, values, chunk,
+                                1 if workers else None), workers):
+        table.apply(records, rejected)
+        done += len(records)
         if progress is not None:
-            progress(min(first + chunk, samples))
+            progress(done)
     return DrawResults(mset.role, space, values, table.util, table.allowed, table.ok,
                        table.passed,
                        table.valid, nominal, table.failures, rejected)
