@@ -265,6 +265,66 @@ def cmd_cosim(args) -> int:
     return 0
 
 
+def _feed_path(args):
+    """The path ``og5 feed`` is asked about: a paper case's geometry, a CSV tool path or an NC
+    program (an NC program's coordinates relative to the cube centre)."""
+    from og5_fmi.analysis.feed_path import paper_path, toolpath_path
+    from og5_fmi.analysis.params import load_machine
+    from og5_fmi.analysis.toolpath import ToolPath
+    from og5_fmi.analysis.trajectory import case_trajectory
+
+    geometry = load_machine(args.params).geometry
+    if args.case:
+        return paper_path(case_trajectory(args.case, radius=args.radius, centre=geometry.dr))
+    if args.csv:
+        return toolpath_path(ToolPath.from_csv(args.csv))
+    from og5_fmi.analysis.gcode import program_path, read_gcode
+
+    return program_path(read_gcode(args.gcode, origin=geometry.dr))
+
+
+def cmd_feed(args) -> int:
+    """``og5 feed``: the time-optimal feed along a path with the configured motors, verified
+    in the closed loop."""
+    from og5_fmi.report.feed import feed_document, feed_lines, write_feed
+    from og5_fmi.study import load_config
+    from og5_fmi.study.feed import feed_study
+
+    out = Path(args.out)  # checked before any work (_run)
+    config = load_config(args.config)
+    result = feed_study(_feed_path(args), config, fmu=args.fmu, f_tool=_offset(args.f_tool),
+                        reserve=args.reserve)
+    write_feed(result, out)
+    print("\n".join(feed_lines(feed_document(result), out)))
+    return 0 if result.verified else 1
+
+
+def add_feed_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``og5 feed`` to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "feed", help="how fast the machine can go: the time-optimal feed along a path under "
+                     "the configured motors' limits, verified in the closed loop")
+    p.error = _one_line_error
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--case", choices=PAPER_CASES, help="a paper case's geometry")
+    src.add_argument("--csv", help="a CSV tool path (the study's columns; its timing dropped)")
+    src.add_argument("--gcode", help="an NC program (G0-G3, G17-G21, G90/91, F, A/B); its "
+                                     "coordinates relative to the cube centre, F a bound")
+    p.add_argument("--config", default=None, help="study TOML: motors, drives, data, margins "
+                                                  "(default: the paper's)")
+    p.add_argument("--out", default="feed", help="output folder (default feed/)")
+    p.add_argument("--reserve", type=float, default=0.1,
+                   help="share of every limit kept free in the optimisation (0.1); raised by "
+                        "0.05 while the closed loop fails a check, up to 0.5")
+    p.add_argument("--radius", type=float, default=0.2, help="paper case: R [m] (0.2)")
+    p.add_argument("--f-tool", default="0,0,0", metavar="FX,FY,FZ",
+                   help="constant tool force [N] (0,0,0)")
+    p.add_argument("--params", default=None, help="machine parameter TOML")
+    p.add_argument("--fmu", default=None, help="mechanism FMU (default as og5 study)")
+    p.set_defaults(func=cmd_feed)
+    return p
+
+
 def _one_line_error(message: str):
     """argparse's error as one line on stderr, exit status 2 (as every og5 error)."""
     print(f"og5: error: {message}", file=sys.stderr)
@@ -361,6 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_system)
     add_cosim_parser(sub)
+    add_feed_parser(sub)
     return ap
 
 

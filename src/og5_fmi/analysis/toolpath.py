@@ -93,6 +93,17 @@ class ToolPath:
         object.__setattr__(self, "_sp", CubicSpline(self.t, p, axis=0))
         object.__setattr__(self, "_sv", CubicSpline(self.t, self.v, axis=0))
 
+    def csv_text(self) -> str:
+        """The path as the CSV :meth:`from_csv` reads (``t, p_x .. v_z`` and, with a tool
+        force, ``f_tool_x .. f_tool_z``; SI, 17 significant digits: read back exactly)."""
+        cols = [self.t[:, None], self.p, self.v] + ([self.f_tool] if self.f_tool is not None
+                                                    else [])
+        head = ["t", "p_x", "p_y", "p_z", "v_x", "v_y", "v_z"] + (
+            ["f_tool_x", "f_tool_y", "f_tool_z"] if self.f_tool is not None else [])
+        rows = np.hstack(cols)
+        return ",".join(head) + "\n" + "".join(",".join(f"{x:.17g}" for x in r) + "\n"
+                                               for r in rows)
+
     @classmethod
     def from_csv(cls, path, name: str | None = None) -> ToolPath:
         """Read a CSV with a header naming columns ``t, p_x, p_y, p_z, v_x, v_y, v_z``

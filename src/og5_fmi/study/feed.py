@@ -1,0 +1,129 @@
+"""The time-optimal feed, verified: the profile run in the closed loop with every check.
+
+:func:`feed_study` equips the configured motors with their drives (the study's drive rounds
+on the config's own cases; per family the largest drive, pinned for what follows), finds
+the time-optimal profile of a path (:func:`og5_fmi.analysis.feed.optimal_feed`) with a
+reserve on every limit, runs it as a study case (the closed loop on the batch engine, every
+motor, drive, mechanics, bus and emergency-stop check) and, when a check fails, raises the
+reserve by ``step`` and tries again, up to ``max_reserve``. The result says how fast the
+machine can go along the path with those motors and why it cannot go faster.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from og5_fmi.analysis.feed import FeedProfile, optimal_feed, timed_toolpath
+from og5_fmi.analysis.feed_path import TaskPath
+from og5_fmi.analysis.toolpath import ToolPath
+from og5_fmi.files import atomic_write_text
+from og5_fmi.study.config import CaseConfig, StudyConfig, default_config
+from og5_fmi.study.drives import bus_voltages, equip
+from og5_fmi.study.electrical import electrical_inputs
+from og5_fmi.study.run import prepare_draws, run_study
+
+__all__ = ["FeedResult", "feed_study"]
+
+#: The name of the verification's study case.
+CASE = "feed"
+
+
+@dataclass(frozen=True)
+class FeedResult:
+    """A verified time-optimal feed.
+
+    Attributes
+    ----------
+    path : TaskPath
+    profile : FeedProfile
+        The last profile tried (the verified one when ``verified``).
+    toolpath : ToolPath
+        The profile as a timed tool path (the study's CSV tool-path columns).
+    verified : bool
+        Every check of the closed loop on it passes.
+    summary : dict
+        The verification study's ``summary.json`` document.
+    attempts : list of dict
+        Each reserve tried: ``reserve``, ``cycle_time_s``, ``all_ok``, ``tightest``.
+    drives : dict of str to str
+        The drive per family the profile was computed and verified with.
+    """
+
+    path: TaskPath
+    profile: FeedProfile
+    toolpath: ToolPath
+    verified: bool
+    summary: dict
+    attempts: list
+    drives: dict
+
+
+def _pinned(config: StudyConfig, fmu) -> tuple[Any, StudyConfig]:
+    """The prepared study with its motors equipped with the largest drive of their family
+    (chosen by the study's drive rounds on the config's cases), and the config naming them."""
+    quiet = replace(config, samples=0, select=False, monolithic=False)
+    prep, _, _ = prepare_draws(quiet, fmu)
+    fam = {"prismatic": [m.drive for m in prep.motors[:3]],
+           "wrist": [m.drive for m in prep.motors[3:]]}
+    big = {k: max(v, key=lambda d: (d.peak_current, d.continuous_current)) for k, v in fam.items()}
+    u_min = bus_voltages(electrical_inputs(quiet).bus)[0]
+    motors = tuple(equip(m, big[m.family], u_min) for m in prep.motors)
+    pinned = replace(quiet, prismatic_drive=big["prismatic"].name, wrist_drive=big["wrist"].name)
+    return replace(prep, motors=motors), pinned
+
+
+def _verify(toolpath: ToolPath, config: StudyConfig, folder: Path, fmu, f_tool) -> dict:
+    """The study of ``toolpath`` as its one case: the verification's summary."""
+    csv = atomic_write_text(folder / f"{CASE}.csv", toolpath.csv_text())
+    case = CaseConfig(name=CASE, csv=str(csv), f_tool=tuple(float(x) for x in f_tool))
+    return run_study(replace(config, cases=(case,)), progress=False, fmu=fmu).summary
+
+
+def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
+               f_tool=(0.0, 0.0, 0.0), reserve: float = 0.1, step: float = 0.05,
+               max_reserve: float = 0.5, grid_points: int = 400) -> FeedResult:
+    """The time-optimal feed along ``path`` with the configured motors, verified.
+
+    Parameters
+    ----------
+    path : TaskPath
+    config : StudyConfig, optional
+        Motors, drives, data files, margins and the cases the drives are chosen on (default:
+        the paper's); ``dt`` samples the profile.
+    fmu : path, optional
+        The mechanism FMU (as :func:`run_study`).
+    f_tool : 3 float
+        Constant tool force [N].
+    reserve, step, max_reserve : float
+        The share of every limit kept free in the first optimisation, how much more after
+        a failed verification, and the most tried [1].
+    grid_points : int
+        toppra's grid.
+
+    Returns
+    -------
+    FeedResult
+        ``verified`` False when even ``max_reserve`` leaves a failing check (the last try's
+        figures are kept, the failing checks in ``summary``).
+    """
+    config = config or default_config()
+    prep, pinned = _pinned(config, fmu)
+    screws = (prep.catalog.ball_screw,) * 3
+    attempts, r = [], reserve
+    with tempfile.TemporaryDirectory(prefix="og5-feed-") as tmp:
+        while True:
+            prof = optimal_feed(path, prep.machine, prep.motors, screws, f_tool, r,
+                                grid_points)
+            tp = timed_toolpath(path, prof, dt=config.dt, name=path.name)
+            summary = _verify(tp, pinned, Path(tmp), fmu, f_tool)
+            head = summary["verdict"]["configured"]
+            attempts.append({"reserve": r, "cycle_time_s": prof.cycle_time,
+                             "all_ok": head["all_ok"], "tightest": head["tightest"]})
+            if head["all_ok"] or r + step > max_reserve + 1e-12:
+                break
+            r += step
+    return FeedResult(path, prof, tp, bool(head["all_ok"]), summary, attempts,
+                      {"prismatic": pinned.prismatic_drive, "wrist": pinned.wrist_drive})
