@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    'check_finite', 'NonFiniteInputError', 'Og5Error', 'ParameterError', 'raise_first',
-    'sample_label', 'StrokeLimitError', 'ToolAxisError', 'TrajectoryError',
+    'check_finite', 'GCodeError', 'NonFiniteInputError', 'Og5Error', 'ParameterError',
+    'raise_first', 'sample_label', 'StrokeLimitError', 'ToolAxisError', 'TrajectoryError',
     'UnreachablePoseError', 'WristRangeError', 'WristSingularityError'
 ]
 
@@ -26,6 +26,10 @@ class ParameterError(Og5Error, ValueError):
 
 class TrajectoryError(Og5Error, ValueError):
     """A trajectory definition is infeasible or inconsistent."""
+
+
+class GCodeError(Og5Error, ValueError):
+    """An NC program (G-code) cannot be read (one line naming the program, line and word)."""
 
 
 class NonFiniteInputError(Og5Error, ValueError):
