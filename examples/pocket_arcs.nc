@@ -5,10 +5,10 @@
 (of it, well inside the machine's 500 mm cube.)
 N10 G21 G90 G17
 N20 G0 X-40 Y0 Z30 A0 B0          (start above the pocket: positions only)
-N30 G1 Z0 F3000                   (plunge at 50 mm/s)
+N30 G1 Z0 F30000                  (plunge at 0.5 m/s)
 N40 G2 X0 Y40 I40 J0 A10          (G17 quarter, clockwise, IJK; the tool tilts about X)
 N50 G3 X40 Y0 R-40                (G17 long arc of 270 deg, counter-clockwise, R < 0)
-N60 G3 X40 Y0 Z-20 I-40 J0 F2000  (G17 helix: one full turn down, pitch 20 mm)
+N60 G3 X40 Y0 Z-20 I-40 J0 F20000 (G17 helix: one full turn down, pitch 20 mm)
 N70 G91 G1 X-10 Y10 B15           (incremental, to X30 Y10; B tilts about Y)
 N80 X0 Y-10 Z-10                  ; incremental, to X30 Y0 Z-30
 N90 G90 G18 G2 X0 Z-60 R30        (ZX plane, clockwise about +Y, short R arc)

@@ -4,6 +4,7 @@ no slower than the best uniform time-scaling that passes every check, and ``og5 
 import json
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from og5_fmi.study import config_from_dict, run_study
 from og5_fmi.study.feed import _pinned, feed_study
 
 RADIUS = 0.2
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _config(**case):
@@ -176,3 +178,60 @@ def test_og5_feed_writes_its_three_files(tmp_path, fmus):
     assert (out / "feed.png").stat().st_size > 1000
     head = (out / "feed.csv").read_text().splitlines()[0]
     assert head == "t,p_x,p_y,p_z,v_x,v_y,v_z"
+
+
+def test_a_jerk_limit_smooths_the_profile(pinned, path):
+    from og5_fmi.analysis.feed import smoothed_positions
+
+    prof = _profile(pinned, path)
+    t, s = smoothed_positions(prof, jerk=200.0)
+    h = t[1] - t[0]
+    speed = np.gradient(s, h)
+    acc = np.gradient(speed, h)
+    jerk = np.diff(acc) / h
+    ds = np.diff(prof.s)
+    a_opt = np.abs((prof.s_dot[1:] ** 2 - prof.s_dot[:-1] ** 2) / (2 * ds)).max()
+    assert s[0] == 0.0 and s[-1] == pytest.approx(path.length, rel=1e-12)
+    assert np.all(np.diff(s) >= -1e-12) and abs(speed[-1]) < 1e-2
+    assert np.abs(acc).max() <= 1.02 * a_opt  # averaging never exceeds the optimum's
+    assert np.percentile(np.abs(jerk), 99) <= 1.05 * 200.0
+    assert t[-1] > prof.cycle_time  # the smoothing costs time
+    with pytest.raises(FeedError, match="jerk must be"):
+        smoothed_positions(prof, jerk=0.0)
+
+
+def test_the_programmed_feed_bounds_the_optimum(pinned):
+    """The Traj I NC program (F = 1 m/s) against the same geometry without a feed: the
+    bound holds and costs time."""
+    from og5_fmi.analysis.feed_path import program_path
+    from og5_fmi.analysis.gcode import read_gcode
+
+    prep, _ = pinned
+    g = prep.machine.geometry
+    prog = program_path(read_gcode(EXAMPLES / "traj1.nc", origin=g.dr))
+    free = paper_path(paper_case("traj1-phi90", centre=g.dr))
+    assert prog.length == pytest.approx(free.length, rel=1e-12)
+    bound = _profile(pinned, prog)
+    assert bound.s_dot.max() <= 1.0 + 1e-6
+    assert bound.cycle_time > _profile(pinned, free).cycle_time
+    assert "feed" in bound.active
+
+
+def test_a_gcode_study_case_at_the_programmed_feed(fmus):
+    from og5_fmi.analysis.gcode import program_samples, read_gcode
+    from og5_fmi.analysis.gcode_timing import junction_stops
+    from og5_fmi.analysis.trajectory import CUBE_CENTRE
+
+    smp = program_samples(read_gcode(EXAMPLES / "pocket_arcs.nc", origin=CUBE_CENTRE))
+    stops = junction_stops(smp)
+    assert 0 < stops.sum() < len(set(smp.line.tolist()))  # corners stop, tangent joins do not
+    cfg = config_from_dict({"uncertainty": {"samples": 0},
+                            "study": {"monolithic": False, "select": False},
+                            "case": [{"name": "pocket", "gcode": str(EXAMPLES /
+                                                                     "pocket_arcs.nc")}]})
+    res = run_study(cfg, progress=False, fmu=fmus["Og5InverseDynamics"])
+    r = res.cases["pocket"].cosim
+    assert res.summary["config"]["cases"][0]["gcode"].endswith("pocket_arcs.nc")
+    assert np.abs(r.axis(0, "error")).max() < 1e-3  # the loop follows the program
+    with pytest.raises(Exception, match="exactly one of paper, kind, csv, gcode"):
+        config_from_dict({"case": [{"name": "x", "gcode": "a.nc", "csv": "b.csv"}]})

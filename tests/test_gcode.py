@@ -11,11 +11,11 @@ from hypothesis import strategies as st
 from og5_fmi.analysis.gcode import (
     NCProgram,
     ab_axis,
-    constant_feed_times,
     parse_gcode,
     program_samples,
     read_gcode,
 )
+from og5_fmi.analysis.gcode_timing import constant_feed_times
 from og5_fmi.analysis.trajectory import CUBE_CENTRE, MotionLaw, paper_case
 from og5_fmi.errors import GCodeError, Og5Error
 

@@ -268,7 +268,8 @@ def cmd_cosim(args) -> int:
 def _feed_path(args):
     """The path ``og5 feed`` is asked about: a paper case's geometry, a CSV tool path or an NC
     program (an NC program's coordinates relative to the cube centre)."""
-    from og5_fmi.analysis.feed_path import paper_path, toolpath_path
+    from og5_fmi.analysis.feed_path import paper_path, program_path, toolpath_path
+    from og5_fmi.analysis.gcode import read_gcode
     from og5_fmi.analysis.params import load_machine
     from og5_fmi.analysis.toolpath import ToolPath
     from og5_fmi.analysis.trajectory import case_trajectory
@@ -278,8 +279,6 @@ def _feed_path(args):
         return paper_path(case_trajectory(args.case, radius=args.radius, centre=geometry.dr))
     if args.csv:
         return toolpath_path(ToolPath.from_csv(args.csv))
-    from og5_fmi.analysis.gcode import program_path, read_gcode
-
     return program_path(read_gcode(args.gcode, origin=geometry.dr))
 
 
@@ -293,7 +292,7 @@ def cmd_feed(args) -> int:
     out = Path(args.out)  # checked before any work (_run)
     config = load_config(args.config)
     result = feed_study(_feed_path(args), config, fmu=args.fmu, f_tool=_offset(args.f_tool),
-                        reserve=args.reserve)
+                        reserve=args.reserve, jerk=args.jerk)
     write_feed(result, out)
     print("\n".join(feed_lines(feed_document(result), out)))
     return 0 if result.verified else 1
@@ -317,6 +316,8 @@ def add_feed_parser(subparsers) -> argparse.ArgumentParser:
                    help="share of every limit kept free in the optimisation (0.1); raised by "
                         "0.05 while the closed loop fails a check, up to 0.5")
     p.add_argument("--radius", type=float, default=0.2, help="paper case: R [m] (0.2)")
+    p.add_argument("--jerk", type=float, default=None, metavar="J",
+                   help="limit the profile's path jerk to J [m/s3] (default: none)")
     p.add_argument("--f-tool", default="0,0,0", metavar="FX,FY,FZ",
                    help="constant tool force [N] (0,0,0)")
     p.add_argument("--params", default=None, help="machine parameter TOML")

@@ -42,7 +42,7 @@ from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
 
 __all__ = ["AxisLimits", "FeedError", "FeedProfile", "axis_limits", "optimal_feed",
-           "profile_positions", "timed_toolpath", "timing"]
+           "profile_positions", "smoothed_positions", "timed_toolpath", "timing"]
 
 
 class FeedError(Og5Error, ValueError):
@@ -317,16 +317,50 @@ def profile_positions(profile: FeedProfile, t: np.ndarray) -> np.ndarray:
     return np.minimum(s, profile.s[k + 1])
 
 
+def smoothed_positions(profile: FeedProfile, jerk: float, step: float = 1e-4
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The profile with its path jerk limited: ``(t, s)`` on a grid of ``step`` seconds.
+
+    The path acceleration (piecewise constant in the optimal profile, jumps between its
+    bounds) is averaged over a moving window of ``T = 2 max|s_dd| / jerk`` (so its jumps
+    become ramps of at most ``jerk``), then integrated twice; the traversal takes ``T``
+    longer, its acceleration never exceeds the optimum's and it still ends at rest at the
+    path's end (scaled onto it exactly). The speed limits hold up to the averaging, which
+    the reserve and the closed loop's checks cover.
+    """
+    if not (math.isfinite(jerk) and jerk > 0):
+        raise FeedError(f"jerk must be finite and > 0 m/s3, got {jerk!r}")
+    ds = np.diff(profile.s)
+    s_dd = (profile.s_dot[1:] ** 2 - profile.s_dot[:-1] ** 2) / (2.0 * ds)
+    window = 2.0 * float(np.max(np.abs(s_dd))) / jerk
+    n = max(1, int(round(window / step)))
+    t = np.arange(int(math.ceil(profile.cycle_time / step)) + 1) * step
+    k = np.clip(np.searchsorted(profile.t, t, side="right") - 1, 0, len(s_dd) - 1)
+    acc = np.where(t < profile.cycle_time, s_dd[k], 0.0)
+    acc = np.convolve(np.concatenate([acc, np.zeros(n)]), np.ones(n) / n)[: len(acc) + n]
+    speed = np.concatenate([[0.0], np.cumsum(0.5 * (acc[1:] + acc[:-1])) * step])
+    pos = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1])) * step])
+    return np.arange(len(pos)) * step, pos * profile.s[-1] / pos[-1]
+
+
 def timed_toolpath(path: TaskPath, profile: FeedProfile, dt: float = 1e-3,
-                   name: str | None = None) -> ToolPath:
+                   name: str | None = None, jerk: float | None = None) -> ToolPath:
     """The path run on the profile, sampled every ``dt`` seconds (and at its end) as a
     :class:`~og5_fmi.analysis.toolpath.ToolPath` (P and v by cubic splines in s; v
-    normalised), ready for the closed loop or a CSV tool path."""
-    n = int(math.floor(profile.cycle_time / dt)) + 1
+    normalised), ready for the closed loop or a CSV tool path; with ``jerk`` [m/s3] the
+    profile's path jerk limited first (:func:`smoothed_positions`)."""
+    if jerk is None:
+        duration = profile.cycle_time
+        where = lambda t: profile_positions(profile, t)  # noqa: E731
+    else:
+        ts, ss = smoothed_positions(profile, jerk)
+        duration = float(ts[-1])
+        where = lambda t: np.interp(t, ts, ss)  # noqa: E731
+    n = int(math.floor(duration / dt)) + 1
     t = np.arange(n) * dt
-    if profile.cycle_time - t[-1] > 1e-9 * dt:
-        t = np.append(t, profile.cycle_time)
-    s = profile_positions(profile, t)
+    if duration - t[-1] > 1e-9 * dt:
+        t = np.append(t, duration)
+    s = np.clip(where(t), 0.0, path.length)
     p = CubicSpline(path.s, path.p, axis=0)(s)
     v = CubicSpline(path.s, path.v, axis=0)(s)
     v /= np.linalg.norm(v, axis=1)[:, None]

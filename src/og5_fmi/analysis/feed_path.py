@@ -15,13 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from og5_fmi.analysis.gcode import NCProgram, program_samples
 from og5_fmi.analysis.kinematics import inverse_kinematics_3axis, inverse_kinematics_wrist
 from og5_fmi.analysis.params import Geometry
 from og5_fmi.analysis.toolpath import ToolPath
 from og5_fmi.analysis.trajectory import Trajectory
 from og5_fmi.errors import TrajectoryError
 
-__all__ = ["TaskPath", "joint_path", "paper_path", "toolpath_path"]
+__all__ = ["TaskPath", "joint_path", "paper_path", "program_path", "toolpath_path"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +97,13 @@ def toolpath_path(path: ToolPath, spacing: float = 1e-3) -> TaskPath:
     vg = np.column_stack([np.interp(grid, s, v[:, j]) for j in range(3)])
     vg /= np.linalg.norm(vg, axis=1)[:, None]
     return TaskPath(grid, pg, vg, np.full(grid.size, np.inf), name=path.name)
+
+
+def program_path(program: NCProgram, spacing: float = 1e-3) -> TaskPath:
+    """The geometry of an NC program (:mod:`og5_fmi.analysis.gcode`), its programmed feed
+    as the path speed's upper bound (rapids unbounded: the machine's limits decide)."""
+    smp = program_samples(program, spacing)
+    return TaskPath(smp.s, smp.p, smp.v, smp.feed, name=program.name)
 
 
 def joint_path(path: TaskPath, geometry: Geometry) -> np.ndarray:

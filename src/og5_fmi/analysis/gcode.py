@@ -48,8 +48,8 @@ import numpy as np
 from og5_fmi.analysis.gcode_words import BlockError, tokenize
 from og5_fmi.errors import GCodeError
 
-__all__ = ["Move", "NCProgram", "PathSamples", "ab_axis", "constant_feed_times", "parse_gcode",
-           "program_samples", "read_gcode"]
+__all__ = ["Move", "NCProgram", "PathSamples", "ab_axis", "parse_gcode", "program_samples",
+           "read_gcode"]
 
 _PLANE = {17: 2, 18: 1, 19: 0}  # G code -> normal axis index
 _IN_PLANE = {2: (0, 1), 1: (2, 0), 0: (1, 2)}  # normal -> (u, w), (u, w, n) right-handed
@@ -433,47 +433,3 @@ def program_samples(program: NCProgram, spacing: float = 1e-3) -> PathSamples:
     return PathSamples(np.concatenate(s_parts), np.concatenate(p_parts),
                        np.concatenate(v_parts), np.concatenate(feed_parts),
                        np.concatenate(line_parts), program.name)
-
-
-def constant_feed_times(samples: PathSamples, accel: float,
-                        rapid_feed: float = 1.0) -> np.ndarray:
-    """Sample times [s] of running the path at its feed under a path acceleration limit.
-
-    The speed is ``v(s) = min(feed, from rest at the start, to rest at the end)`` with
-    ``v_{k+1}^2 <= v_k^2 + 2 a ds`` both ways (forward and backward pass, so every feed
-    decrease is approached in time); each interval is then run at constant acceleration:
-    ``dt = 2 ds / (v_k + v_{k+1})``.
-
-    Parameters
-    ----------
-    samples : PathSamples
-    accel : float
-        Path acceleration limit a [m/s2].
-    rapid_feed : float
-        Speed used for rapids (infinite feed) [m/s].
-
-    Returns
-    -------
-    ndarray, shape (N,)
-        Times from 0 [s], strictly increasing.
-    """
-    for what, x in (("accel", accel), ("rapid_feed", rapid_feed)):
-        if not (math.isfinite(x) and x > 0):
-            raise GCodeError(f"{samples.name}: {what} must be finite and > 0, got {x}")
-    s = np.asarray(samples.s, dtype=float)
-    feed2 = np.where(np.isinf(samples.feed), rapid_feed, samples.feed) ** 2
-    cap = feed2.copy()
-    cap[0] = cap[-1] = 0.0
-    # Unrolled passes: v_k^2 = min_j (cap_j + 2 a |s_k - s_j|) over j <= k, then j >= k.
-    two_a = 2.0 * accel
-    v2 = two_a * s + np.minimum.accumulate(cap - two_a * s)
-    v2 = np.minimum(v2, np.minimum.accumulate((v2 + two_a * s)[::-1])[::-1] - two_a * s)
-    v = np.sqrt(np.maximum(v2, 0.0))
-    ds = np.diff(s)
-    vsum = v[:-1] + v[1:]
-    # Only a one-interval path is at rest at both ends: the exact rest-to-rest time there
-    # (a triangle, or a trapezoid capped at the feed).
-    top = np.sqrt(np.minimum(feed2[:-1], feed2[1:]))
-    rest = np.where(ds * accel > top**2, ds / top + top / accel, 2.0 * np.sqrt(ds / accel))
-    dt = np.where(vsum > 0, 2.0 * ds / np.where(vsum > 0, vsum, 1.0), rest)
-    return np.concatenate([[0.0], np.cumsum(dt)])

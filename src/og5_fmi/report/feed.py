@@ -39,7 +39,8 @@ def feed_document(result) -> dict[str, Any]:
     case = next(iter(summary["cases"].values()))
     track = {j: a["max_tracking_error"] for j, a in case["axes"].items()}
     return {"path": result.path.name, "length_m": result.path.length,
-            "cycle_time_s": prof.cycle_time, "reserve": prof.reserve,
+            "cycle_time_s": result.toolpath.duration,
+            "optimal_cycle_time_s": prof.cycle_time, "reserve": prof.reserve,
             "max_path_speed_m_s": float(prof.s_dot.max()),
             "active": active_segments(prof.s, prof.active),
             "max_limit_share": {k: float(np.max(v)) for k, v in prof.utilisation.items()},
@@ -64,7 +65,7 @@ def feed_figure(result):
     ax.plot(prof.s, prof.s_dot, color="0.6", lw=0.5, zorder=0)
     ax.set_xlabel("path position s [m]")
     ax.set_ylabel("path speed [m/s]")
-    ax.set_title(f"{result.path.name}: time-optimal feed, cycle {prof.cycle_time:.4g} s "
+    ax.set_title(f"{result.path.name}: time-optimal feed, cycle {result.toolpath.duration:.4g} s "
                  f"(reserve {100 * prof.reserve:g} %)"
                  + ("" if result.verified else "; closed loop FAILS a check"))
     ax.legend(fontsize=8, markerscale=2, title="binding constraint")

@@ -50,7 +50,11 @@ class CaseConfig:
 
     ``paper`` names a paper case (``traj1-phi90``, ``traj1-phi45``, ``traj2-gamma45``);
     otherwise ``kind`` (``traj1``/``traj2``) with ``phi_deg``/``gamma_deg``; or ``csv`` a
-    tool path file (columns ``t, p_x, p_y, p_z, v_x, v_y, v_z``). Lengths in m, speed in
+    tool path file (columns ``t, p_x, p_y, p_z, v_x, v_y, v_z``); or ``gcode`` an NC program
+    (:mod:`og5_fmi.analysis.gcode`; its coordinates relative to the cube centre) run at its
+    programmed feed, accelerating at ``accel`` and stopping at each corner between blocks
+    (:func:`og5_fmi.analysis.gcode.junction_stops`; the time-optimal timing of a program is
+    ``og5 feed --gcode``, whose ``feed.csv`` a ``csv`` case takes). Lengths in m, speed in
     m/s, angles in degrees, ``accel`` in m/s2, ``jerk`` in m/s3, ``dwell_start`` in s;
     ``f_tool`` the constant tool force [N]. ``kind = "rapid"``: a straight jerk-limited move
     of P from ``start`` to ``end`` [m, world frame] (default: the opposite cube corners
@@ -63,6 +67,7 @@ class CaseConfig:
     paper: str | None = None
     kind: str | None = None
     csv: str | None = None
+    gcode: str | None = None
     radius: float = 0.2
     speed: float = 1.0
     phi_deg: float = 90.0
@@ -81,8 +86,10 @@ class CaseConfig:
         for a Traj II ``kind`` (a paper case fixes its angle); ``accel`` and ``jerk`` only
         for the smooth law; ``f_tool`` only when not zero; ``start``/``end`` only for a
         rapid case."""
-        if self.csv and not self.paper:
-            d0: dict[str, Any] = {"name": self.name, "csv": self.csv}
+        if (self.csv or self.gcode) and not self.paper:
+            d0: dict[str, Any] = ({"name": self.name, "csv": self.csv} if self.csv else
+                                  {"name": self.name, "gcode": self.gcode,
+                                   "accel": self.accel})
             return {**d0, "f_tool": list(self.f_tool)} if any(self.f_tool) else d0
         d: dict[str, Any] = {"name": self.name}
         d.update({"paper": self.paper} if self.paper else {"kind": self.kind})
@@ -103,13 +110,15 @@ class CaseConfig:
             d["f_tool"] = list(self.f_tool)
         return d
 
-    def trajectory(self, machine: Machine, base: Path,
-                   joint_speed: float | None = None) -> Trajectory | ToolPath | RapidMove:
-        """The trajectory object of this case (a ``csv`` path relative to ``base``),
-        centred on the machine's cube centre; ``joint_speed`` [m/s] the prismatic joints'
-        speed limit a rapid case without ``speed`` runs at (:func:`rapid_speed`)."""
+    def trajectory(self, machine: Machine, base: Path, joint_speed: float | None = None
+                   ) -> Trajectory | ToolPath | RapidMove:
+        """The trajectory object of this case (a ``csv`` or ``gcode`` path relative to
+        ``base``), centred on the machine's cube centre; ``joint_speed`` [m/s] the prismatic
+        joints' speed limit a rapid case without ``speed`` runs at (:func:`rapid_speed`)."""
         if self.kind == RAPID:
             return self._rapid(machine, joint_speed)
+        if self.gcode and not self.paper:
+            return self._gcode(machine, base)
         if self.csv and not self.paper:
             path = Path(self.csv)
             return ToolPath.from_csv(path if path.is_absolute() else base / path, self.name)
@@ -118,6 +127,17 @@ class CaseConfig:
             phi_deg=self.phi_deg, gamma_deg=self.gamma_deg, law=self.law, accel=self.accel,
             jerk=self.jerk, dwell_start=self.dwell_start, centre=machine.geometry.dr)
 
+
+    def _gcode(self, machine: Machine, base: Path) -> ToolPath:
+        from og5_fmi.analysis.gcode import program_samples, read_gcode
+        from og5_fmi.analysis.gcode_timing import constant_feed_times, junction_stops
+
+        path = Path(self.gcode)
+        program = read_gcode(path if path.is_absolute() else base / path,
+                             origin=machine.geometry.dr)
+        smp = program_samples(program)
+        t = constant_feed_times(smp, self.accel, stops=junction_stops(smp))
+        return ToolPath(t, smp.p, smp.v, name=self.name)
 
     def _rapid(self, machine: Machine, joint_speed: float | None) -> RapidMove:
         g = machine.geometry
@@ -253,6 +273,7 @@ CASE_SCHEMA = Schema(
     Field("paper", str, choices=tuple(PAPER_CASES)),
     Field("kind", str, choices=("traj1", "traj2", RAPID)),
     Field("csv", str),
+    Field("gcode", str),
     Field("radius", float, unit="m", gt=0.0),
     Field("speed", float, unit="m/s", gt=0.0),
     Field("phi_deg", float, unit="deg"),
@@ -335,10 +356,10 @@ def _case(table: Any, i: int, taken: set[str], source: str) -> CaseConfig:
     name = vals["name"]
     if name in taken:
         raise StudyConfigError(f"{where}: name {name!r} is used twice")
-    srcs = [k for k in ("paper", "kind", "csv") if k in vals]
+    srcs = [k for k in ("paper", "kind", "csv", "gcode") if k in vals]
     if len(srcs) != 1:
-        raise StudyConfigError(f"{where} ({name}) needs exactly one of paper, kind, csv; "
-                               f"got {srcs or 'none'}")
+        raise StudyConfigError(f"{where} ({name}) needs exactly one of paper, kind, csv, "
+                               f"gcode; got {srcs or 'none'}")
     for key in ("f_tool", "start", "end"):
         if key in vals:
             vals[key] = tuple(float(x) for x in vals[key])

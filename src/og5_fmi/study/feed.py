@@ -16,9 +16,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from og5_fmi.analysis.feed import FeedProfile, optimal_feed, timed_toolpath
+from og5_fmi.analysis.feed import FeedError, FeedProfile, optimal_feed, timed_toolpath
 from og5_fmi.analysis.feed_path import TaskPath
 from og5_fmi.analysis.toolpath import ToolPath
+from og5_fmi.cosim import CosimError
 from og5_fmi.files import atomic_write_text
 from og5_fmi.study.config import CaseConfig, StudyConfig, default_config
 from og5_fmi.study.drives import bus_voltages, equip
@@ -39,7 +40,8 @@ class FeedResult:
     ----------
     path : TaskPath
     profile : FeedProfile
-        The last profile tried (the verified one when ``verified``).
+        The last profile tried (the verified one when ``verified``); ``toolpath.duration``
+        the cycle time (longer than the profile's with a jerk limit).
     toolpath : ToolPath
         The profile as a timed tool path (the study's CSV tool-path columns).
     verified : bool
@@ -75,16 +77,23 @@ def _pinned(config: StudyConfig, fmu) -> tuple[Any, StudyConfig]:
     return replace(prep, motors=motors), pinned
 
 
-def _verify(toolpath: ToolPath, config: StudyConfig, folder: Path, fmu, f_tool) -> dict:
-    """The study of ``toolpath`` as its one case: the verification's summary."""
+def _verify(toolpath: ToolPath, config: StudyConfig, folder: Path, fmu, f_tool
+            ) -> tuple[dict | None, dict]:
+    """The study of ``toolpath`` as its one case: the verification's summary (None when
+    the loop cannot follow) and the verdict's head."""
     csv = atomic_write_text(folder / f"{CASE}.csv", toolpath.csv_text())
     case = CaseConfig(name=CASE, csv=str(csv), f_tool=tuple(float(x) for x in f_tool))
-    return run_study(replace(config, cases=(case,)), progress=False, fmu=fmu).summary
+    try:
+        summary = run_study(replace(config, cases=(case,)), progress=False, fmu=fmu).summary
+    except CosimError as exc:  # a profile the loop cannot follow fails like a check
+        return None, {"all_ok": False, "tightest": None, "loop": str(exc)}
+    return summary, summary["verdict"]["configured"]
 
 
 def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
                f_tool=(0.0, 0.0, 0.0), reserve: float = 0.1, step: float = 0.05,
-               max_reserve: float = 0.5, grid_points: int = 400) -> FeedResult:
+               max_reserve: float = 0.5, grid_points: int = 400,
+               jerk: float | None = None) -> FeedResult:
     """The time-optimal feed along ``path`` with the configured motors, verified.
 
     Parameters
@@ -102,6 +111,9 @@ def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
         a failed verification, and the most tried [1].
     grid_points : int
         toppra's grid.
+    jerk : float, optional
+        A path jerk limit [m/s3] applied to the optimal profile
+        (:func:`og5_fmi.analysis.feed.smoothed_positions`); None: none.
 
     Returns
     -------
@@ -117,13 +129,16 @@ def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
         while True:
             prof = optimal_feed(path, prep.machine, prep.motors, screws, f_tool, r,
                                 grid_points)
-            tp = timed_toolpath(path, prof, dt=config.dt, name=path.name)
-            summary = _verify(tp, pinned, Path(tmp), fmu, f_tool)
-            head = summary["verdict"]["configured"]
-            attempts.append({"reserve": r, "cycle_time_s": prof.cycle_time,
-                             "all_ok": head["all_ok"], "tightest": head["tightest"]})
+            tp = timed_toolpath(path, prof, dt=config.dt, name=path.name, jerk=jerk)
+            summary, head = _verify(tp, pinned, Path(tmp), fmu, f_tool)
+            attempts.append({"reserve": r, "cycle_time_s": tp.duration,
+                             "all_ok": head["all_ok"], "tightest": head["tightest"],
+                             **({"loop": head["loop"]} if "loop" in head else {})})
             if head["all_ok"] or r + step > max_reserve + 1e-12:
                 break
             r += step
+    if summary is None:
+        raise FeedError(f"path {path.name!r}: the closed loop cannot follow the optimal "
+                        f"profile even with a {100 * r:g} % reserve: {head['loop']}")
     return FeedResult(path, prof, tp, bool(head["all_ok"]), summary, attempts,
                       {"prismatic": pinned.prismatic_drive, "wrist": pinned.wrist_drive})
