@@ -108,12 +108,17 @@ def test_the_timed_path_stays_on_the_path(pinned, path):
     assert np.abs(smp.dp).max() < 1e-2
 
 
-def test_no_slower_than_the_best_uniform_scaling_that_passes(pinned, path, fmus):
+@pytest.mark.parametrize("case", ["traj2-gamma45", "traj1-phi90"])
+def test_no_slower_than_the_best_uniform_scaling_that_passes(case, fmus):
     """Bisection on the speed of the same path with the study's smooth law: the fastest that
     passes every check in the closed loop is no faster than the verified optimum."""
-    _, cfg = pinned
     fmu = fmus["Og5InverseDynamics"]
-    res = feed_study(path, _config(), fmu=fmu)
+    config = config_from_dict({"uncertainty": {"samples": 0},
+                               "study": {"monolithic": False, "select": False},
+                               "case": [{"name": "c", "paper": case, "law": "smooth"}]})
+    prep, cfg = _pinned(config, fmu)
+    path = paper_path(paper_case(case, centre=prep.machine.geometry.dr))
+    res = feed_study(path, config, fmu=fmu)
     assert res.verified and res.summary["verdict"]["configured"]["all_ok"]
     top = res.summary["verdict"]["configured"]["tightest"]
     assert 0 < top["utilisation_pct"] <= top["allowed_pct"]
@@ -138,8 +143,8 @@ def test_no_slower_than_the_best_uniform_scaling_that_passes(pinned, path, fmus)
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if passes(mid) else (lo, mid)
     best = scaled(lo)
-    best = paper_case("traj2-gamma45", radius=RADIUS, speed=lo,
-                      law=MotionLaw("smooth", accel=best.accel, jerk=best.jerk))
+    best = paper_case(case, speed=lo, law=MotionLaw("smooth", accel=best.accel,
+                                                    jerk=best.jerk))
     assert res.profile.cycle_time <= best.duration
 
 
@@ -235,3 +240,23 @@ def test_a_gcode_study_case_at_the_programmed_feed(fmus):
     assert np.abs(r.axis(0, "error")).max() < 1e-3  # the loop follows the program
     with pytest.raises(Exception, match="exactly one of paper, kind, csv, gcode"):
         config_from_dict({"case": [{"name": "x", "gcode": "a.nc", "csv": "b.csv"}]})
+
+
+def test_og5_study_resolves_an_optimal_gcode_case(tmp_path, fmus):
+    from og5_fmi.study.feed import resolve_feed_cases
+
+    fmu = fmus["Og5InverseDynamics"]
+    cfg = config_from_dict({"uncertainty": {"samples": 0},
+                            "study": {"monolithic": False, "select": False},
+                            "case": [{"name": "pocket", "feed": "optimal",
+                                      "gcode": str(EXAMPLES / "pocket_arcs.nc")}]})
+    with pytest.raises(Exception, match="resolved before the study"):
+        run_study(cfg, progress=False, fmu=fmu)
+    resolved, feeds = resolve_feed_cases(cfg, tmp_path, fmu=fmu)
+    assert resolved.cases[0].csv.endswith("pocket.csv") and feeds["pocket"].verified
+    res = run_study(resolved, progress=False, fmu=fmu)
+    assert res.summary["verdict"]["configured"]["all_ok"]
+    # the programmed feed takes longer than the verified optimum
+    programmed = replace(cfg, cases=(replace(cfg.cases[0], feed="programmed"),))
+    slow = run_study(programmed, progress=False, fmu=fmu).cases["pocket"].trajectory
+    assert slow.duration > feeds["pocket"].toolpath.duration

@@ -125,14 +125,22 @@ def cmd_build_fmu(args) -> int:
 
 
 def cmd_study(args) -> int:
+    import tempfile
+
     from og5_fmi.report import study_verdict, write_study
     from og5_fmi.study import load_config, run_study
+    from og5_fmi.study.feed import resolve_feed_cases
 
     config = load_config(args.config)
     over = {k: v for k, v in (("samples", args.samples), ("seed", args.seed)) if v is not None}
     if over:
         config = replace(config, **over)
-    result = run_study(config, progress=not args.no_progress, fmu=args.fmu)
+    with tempfile.TemporaryDirectory(prefix="og5-feed-cases-") as tmp:
+        config, feeds = resolve_feed_cases(config, tmp, fmu=args.fmu)
+        for name, f in feeds.items():
+            print(f"case {name}: time-optimal feed {f.toolpath.duration:.4g} s "
+                  f"({'verified' if f.verified else 'NOT verified'} in the closed loop)")
+        result = run_study(config, progress=not args.no_progress, fmu=args.fmu)
     write_study(result, args.out, progress=not args.no_progress)
     print(study_verdict(result.summary, args.out))
     return 0

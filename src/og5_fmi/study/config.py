@@ -52,9 +52,11 @@ class CaseConfig:
     otherwise ``kind`` (``traj1``/``traj2``) with ``phi_deg``/``gamma_deg``; or ``csv`` a
     tool path file (columns ``t, p_x, p_y, p_z, v_x, v_y, v_z``); or ``gcode`` an NC program
     (:mod:`og5_fmi.analysis.gcode`; its coordinates relative to the cube centre) run at its
-    programmed feed, accelerating at ``accel`` and stopping at each corner between blocks
-    (:func:`og5_fmi.analysis.gcode.junction_stops`; the time-optimal timing of a program is
-    ``og5 feed --gcode``, whose ``feed.csv`` a ``csv`` case takes). Lengths in m, speed in
+    programmed feed (``feed = "programmed"``), accelerating at ``accel`` and stopping at each
+    corner between blocks (:func:`og5_fmi.analysis.gcode_timing.junction_stops`), or
+    time-optimal (``feed = "optimal"``: :func:`og5_fmi.study.feed.resolve_feed_cases`, which
+    ``og5 study`` applies, turns it into the verified optimal tool path of ``og5 feed``).
+    Lengths in m, speed in
     m/s, angles in degrees, ``accel`` in m/s2, ``jerk`` in m/s3, ``dwell_start`` in s;
     ``f_tool`` the constant tool force [N]. ``kind = "rapid"``: a straight jerk-limited move
     of P from ``start`` to ``end`` [m, world frame] (default: the opposite cube corners
@@ -68,6 +70,7 @@ class CaseConfig:
     kind: str | None = None
     csv: str | None = None
     gcode: str | None = None
+    feed: str = "programmed"
     radius: float = 0.2
     speed: float = 1.0
     phi_deg: float = 90.0
@@ -89,7 +92,7 @@ class CaseConfig:
         if (self.csv or self.gcode) and not self.paper:
             d0: dict[str, Any] = ({"name": self.name, "csv": self.csv} if self.csv else
                                   {"name": self.name, "gcode": self.gcode,
-                                   "accel": self.accel})
+                                   "feed": self.feed, "accel": self.accel})
             return {**d0, "f_tool": list(self.f_tool)} if any(self.f_tool) else d0
         d: dict[str, Any] = {"name": self.name}
         d.update({"paper": self.paper} if self.paper else {"kind": self.kind})
@@ -118,6 +121,10 @@ class CaseConfig:
         if self.kind == RAPID:
             return self._rapid(machine, joint_speed)
         if self.gcode and not self.paper:
+            if self.feed == "optimal":
+                raise StudyConfigError(
+                    f"case {self.name!r}: feed = 'optimal' is resolved before the study "
+                    "(og5_fmi.study.feed.resolve_feed_cases; og5 study does it)")
             return self._gcode(machine, base)
         if self.csv and not self.paper:
             path = Path(self.csv)
@@ -274,6 +281,7 @@ CASE_SCHEMA = Schema(
     Field("kind", str, choices=("traj1", "traj2", RAPID)),
     Field("csv", str),
     Field("gcode", str),
+    Field("feed", str, choices=("programmed", "optimal")),
     Field("radius", float, unit="m", gt=0.0),
     Field("speed", float, unit="m/s", gt=0.0),
     Field("phi_deg", float, unit="deg"),
@@ -360,6 +368,8 @@ def _case(table: Any, i: int, taken: set[str], source: str) -> CaseConfig:
     if len(srcs) != 1:
         raise StudyConfigError(f"{where} ({name}) needs exactly one of paper, kind, csv, "
                                f"gcode; got {srcs or 'none'}")
+    if "feed" in vals and "gcode" not in vals:
+        raise StudyConfigError(f"{where} ({name}): feed is for a gcode case")
     for key in ("f_tool", "start", "end"):
         if key in vals:
             vals[key] = tuple(float(x) for x in vals[key])

@@ -26,7 +26,7 @@ from og5_fmi.study.drives import bus_voltages, equip
 from og5_fmi.study.electrical import electrical_inputs
 from og5_fmi.study.run import prepare_draws, run_study
 
-__all__ = ["FeedResult", "feed_study"]
+__all__ = ["FeedResult", "feed_study", "resolve_feed_cases"]
 
 #: The name of the verification's study case.
 CASE = "feed"
@@ -142,3 +142,30 @@ def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
                         f"profile even with a {100 * r:g} % reserve: {head['loop']}")
     return FeedResult(path, prof, tp, bool(head["all_ok"]), summary, attempts,
                       {"prismatic": pinned.prismatic_drive, "wrist": pinned.wrist_drive})
+
+
+def resolve_feed_cases(config: StudyConfig, folder: str | Path, fmu=None
+                       ) -> tuple[StudyConfig, dict[str, FeedResult]]:
+    """``config`` with each ``gcode`` case of ``feed = "optimal"`` replaced by its verified
+    time-optimal tool path (a ``csv`` case written into ``folder``, which must outlive the
+    study), and the feed results by case name. The drives of each optimisation are chosen
+    on the program at its programmed feed (:func:`feed_study` with that one case)."""
+    from og5_fmi.analysis.feed_path import program_path
+    from og5_fmi.analysis.gcode import read_gcode
+    from og5_fmi.study.prepare import prepare_machine
+
+    cases, results = [], {}
+    machine = None
+    for c in config.cases:
+        if not (c.gcode and c.feed == "optimal"):
+            cases.append(c)
+            continue
+        machine = machine or prepare_machine(config)
+        src = Path(c.gcode) if Path(c.gcode).is_absolute() else Path(config.base_dir) / c.gcode
+        path = program_path(read_gcode(src, origin=machine.geometry.dr))
+        programmed = replace(config, cases=(replace(c, feed="programmed"),))
+        res = feed_study(path, programmed, fmu=fmu, f_tool=c.f_tool)
+        csv = atomic_write_text(Path(folder) / f"{c.name}.csv", res.toolpath.csv_text())
+        cases.append(CaseConfig(name=c.name, csv=str(csv), f_tool=c.f_tool))
+        results[c.name] = res
+    return replace(config, cases=tuple(cases)), results

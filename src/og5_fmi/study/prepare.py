@@ -143,6 +143,15 @@ def apply_loads(config: StudyConfig, machine: Machine, catalog: Catalog,
     return machine.with_added_friction(b, f), info
 
 
+def prepare_machine(config: StudyConfig) -> Machine:
+    """The config's machine (its file with its overrides; no loads yet); errors name it."""
+    try:
+        return load_machine(_resolve(Path(config.base_dir), config.machine_file),
+                            config.machine_overrides or None)
+    except ParameterError as exc:
+        raise StudyConfigError(f"machine: {exc}") from exc
+
+
 def prepare(config: StudyConfig, fmu: str | Path | None = None) -> Prepared:
     """Load and check every input before any work starts (errors name the culprit).
 
@@ -160,11 +169,7 @@ def prepare(config: StudyConfig, fmu: str | Path | None = None) -> Prepared:
         Naming the machine or catalogue entry, the motor key, the case or the FMU.
     """
     base = Path(config.base_dir)
-    try:
-        machine = load_machine(_resolve(base, config.machine_file),
-                               config.machine_overrides or None)
-    except ParameterError as exc:
-        raise StudyConfigError(f"machine: {exc}") from exc
+    machine = prepare_machine(config)
     try:
         catalog = load_catalog(_resolve(base, config.catalog_file))
     except ParameterError as exc:
