@@ -68,6 +68,23 @@ def test_axis_limits_are_the_motors_and_transmissions(pinned):
     assert math.isinf(lim.output_torque[0]) and 0 < lim.friction[0] < lim.torque[0]
 
 
+def test_the_voltage_corner_is_where_the_bus_runs_out_at_peak_current(pinned):
+    from og5_fmi.analysis.feed import voltage_corner
+    from og5_fmi.model.electrical import DEFAULT_POLE_PAIRS, voltage_demand
+    from og5_fmi.model.ops import MATH
+
+    prep, _ = pinned
+    for m in (prep.motors[0], prep.motors[3]):
+        w, i = voltage_corner(m), m.torque_limit / m.torque_constant
+
+        def demand(omega, m=m, i=i):
+            return voltage_demand(omega, i, m.ke, 0.5 * m.hot_resistance(),
+                                  0.5 * m.inductance, m.pole_pairs or DEFAULT_POLE_PAIRS, MATH)
+
+        assert demand(w) == pytest.approx(m.voltage_limit, rel=1e-12)
+        assert demand(0.99 * w) < m.voltage_limit < demand(1.01 * w)
+
+
 def test_the_profile_keeps_every_limit_and_one_binds(pinned, path):
     prof = _profile(pinned, path)
     assert prof.s_dot[0] == 0.0 and prof.s_dot[-1] == pytest.approx(0.0, abs=1e-9)

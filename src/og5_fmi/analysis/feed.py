@@ -6,7 +6,9 @@ subject to (per axis, all scaled by ``1 - reserve``):
 
 - the joint speed: the motor's maximum speed, on a prismatic axis the ball screw's speed
   cap (critical speed and DN, as the study's loop), on a wrist axis the gear's input speed,
-  all over the transmission ratio; and the path speed below the path's feed bound;
+  and the voltage corner of the motor + drive envelope (:func:`voltage_corner`: the speed up
+  to which the bus still drives the peak current), all over the transmission ratio; and
+  the path speed below the path's feed bound;
 - the motor torque ``T = J N q_dd + Q / (N eta)`` (rotor and transmission inertia J at the
   motor, ratio N, efficiency eta applied as when motoring: the larger torque, so the bound
   is safe when braking too) within the motor + drive peak ``min(T_peak, k_t I_peak)``, less
@@ -15,9 +17,10 @@ subject to (per axis, all scaled by ``1 - reserve``):
   friction left to the margin since toppra needs ``Q`` affine in ``s_dd`` and ``s_dot^2``);
 - on a wrist axis the gear's repeated peak output torque.
 
-The voltage (torque-speed) envelope and the RMS and thermal checks are not constraints of
-the optimisation: :mod:`og5_fmi.study.feed` runs the profile in the closed loop and takes
-every check, and the reserve is what leaves room for them.
+Above the voltage corner the envelope's peak torque falls with speed (not affine in
+``s_dot^2``): the corner is taken as a speed cap, which is conservative; the RMS and thermal
+checks are not constraints of the optimisation either: :mod:`og5_fmi.study.feed` runs the
+profile in the closed loop and takes every check, and the reserve leaves room for them.
 
 toppra (Pham and Pham, "A new approach to time-optimal path parameterization based on
 reachability analysis", IEEE T-RO 2018) discretises s on a grid and gives ``s_dot`` at the
@@ -39,10 +42,12 @@ from og5_fmi.analysis.feed_path import TaskPath, joint_path
 from og5_fmi.analysis.params import Machine
 from og5_fmi.analysis.toolpath import ToolPath
 from og5_fmi.errors import Og5Error
+from og5_fmi.model.electrical import DEFAULT_POLE_PAIRS
 from og5_fmi.model.names import JOINTS
 
 __all__ = ["AxisLimits", "FeedError", "FeedProfile", "axis_limits", "optimal_feed",
-           "profile_positions", "smoothed_positions", "timed_toolpath", "timing"]
+           "profile_positions", "smoothed_positions", "timed_toolpath", "timing",
+           "voltage_corner"]
 
 
 class FeedError(Og5Error, ValueError):
@@ -80,15 +85,39 @@ class AxisLimits:
     speed_basis: tuple[str, ...]
 
 
+def voltage_corner(m: Motor) -> float:
+    """The motor speed up to which the drive's voltage still drives the peak current
+    ``torque_limit / k_t`` [rad/s]: the largest omega with ``voltage_demand(omega, I) <= m
+    U_dc,min`` (hot phase resistance R/2, inductance L/2, k_e line to line; the loop's
+    electrical model, :mod:`og5_fmi.model.electrical`), in closed form (a quadratic in omega).
+    The torque-speed envelope's corner: above it the peak torque falls, so as a speed cap it
+    is conservative."""
+    i = m.torque_limit / m.torque_constant
+    e1 = m.ke / math.sqrt(3.0)  # phase back-EMF per rad/s
+    r, x1 = 0.5 * m.hot_resistance(), _pole_pairs(m) * 0.5 * m.inductance * i
+    vp = m.voltage_limit / math.sqrt(6.0)
+    a, b, c = e1 * e1 + x1 * x1, 2.0 * e1 * r * i, (r * i) ** 2 - vp * vp
+    if c >= 0.0:
+        return 0.0  # the resistance alone takes the voltage at peak current
+    return (-b + math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)
+
+
+def _pole_pairs(m: Motor) -> float:
+    return DEFAULT_POLE_PAIRS if m.pole_pairs is None else float(m.pole_pairs)
+
+
 def _axis(i: int, m: Motor, screw: BallScrew, machine: Machine) -> tuple:
+    volt = voltage_corner(m)
     if i < 3:
         n, eta, j_tr = screw.ratio, screw.efficiency, screw.inertia
-        caps = {"motor max speed": m.max_speed, "screw speed cap": screw.max_speed}
+        caps = {"motor max speed": m.max_speed, "screw speed cap": screw.max_speed,
+                "voltage at peak torque": volt}
         out = math.inf
     else:
         g = m.gear
         n, eta, j_tr = g.ratio, g.efficiency, g.inertia
-        caps = {"motor max speed": m.max_speed, "gear input speed": g.max_input_speed}
+        caps = {"motor max speed": m.max_speed, "gear input speed": g.max_input_speed,
+                "voltage at peak torque": volt}
         out = g.repeated_peak_torque
     basis = min(caps, key=caps.get)
     speed = caps[basis] / n

@@ -88,7 +88,9 @@ def feed_lines(doc: dict[str, Any], out: Path) -> list[str]:
             f"  binding along the path: {top}",
             f"  closed loop: {'every check passes' if v['all_ok'] else 'a check FAILS'} "
             f"({v['checks']} checks); largest utilisation {t['axis']} {t['check']} "
-            f"{t['utilisation_pct']:.1f} % of {t['allowed_pct']:g} %",
+            f"{t['utilisation_pct']:.1f} % of {t['allowed_pct']:g} %; max tracking error "
+            + ", ".join(f"{j} {e:.2e}" for j, e in v["max_tracking_error"].items())
+            + " (m | rad)",
             f"wrote {out}/feed.json, {out}/feed.csv, {out}/feed.png"]
 
 
