@@ -14,9 +14,9 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
+from og5_fmi.analysis.sampling import DEFAULT_SAMPLES, MAX_SAMPLES
 from og5_fmi.analysis.trajectory import PAPER_CASES
 from og5_fmi.errors import Og5Error
-from og5_fmi.study.config import DEFAULT_SAMPLES, MAX_SAMPLES
 
 # The commands import their library when run: `og5 -h` and `og5 table1` stay light.
 __all__ = ["build_parser", "main", "one_line"]

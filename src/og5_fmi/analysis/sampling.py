@@ -13,7 +13,6 @@ import warnings
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.stats import qmc, rankdata
 
 from og5_fmi.schema import Field, Schema
 
@@ -57,6 +56,8 @@ def unit_draws(n: int, d: int, seed: int, method: str = "lhs") -> np.ndarray:
         raise ValueError(f"number of draws must be an integer >= 1, got {n!r}")
     if d == 0:
         return np.zeros((n, 0))
+    from scipy.stats import qmc  # on first use: scipy.stats is slow to import
+
     rng = np.random.default_rng(seed)
     if method == "lhs":
         return qmc.LatinHypercube(d=d, rng=rng).random(n)
@@ -92,6 +93,8 @@ def rank_correlation(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     Rows where ``y`` is not finite are left out; a column (or ``y``) without spread gives 0
     (it cannot explain anything). Returns shape (d,), each in [-1, 1].
     """
+    from scipy.stats import rankdata
+
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     keep = np.isfinite(y)
     x, y = x[keep], y[keep]

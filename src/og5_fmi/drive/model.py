@@ -87,9 +87,8 @@ of holding it (identical while the power flow does not reverse within a step).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import control as ct
 import numpy as np
 
 from og5_fmi.analysis.catalog import Motor
@@ -109,6 +108,9 @@ from og5_fmi.model.drive import (
 )
 from og5_fmi.model.electrical import DEFAULT_POLE_PAIRS
 from og5_fmi.model.ops import MATH
+
+if TYPE_CHECKING:  # python-control is imported where a system is built (slow import)
+    import control as ct
 
 __all__ = ["BACKDRIVING", "MOTORING", "ControlResult", "DriveModel", "SampleResult",
            "drive_rhs"]
@@ -341,12 +343,16 @@ class DriveModel:
 
     def plant_discrete(self, mode: int = MOTORING) -> ct.StateSpace:
         """``ct.sample_system`` (zero-order hold at dt) of :meth:`plant`."""
+        import control as ct  # on first use: python-control is slow to import
+
         return ct.sample_system(self.plant(mode), self.dt, method="zoh", name="plant_d")
 
     def controller_discrete(self, mode: int = MOTORING) -> ct.StateSpace:
         """Linear (unsaturated) discrete controller, inputs (theta_ref, omega_ref,
         alpha_ref, theta, omega) motor side, output u_raw; state = integrator [N.m].
         The feed-forward inertia is the one of ``mode``."""
+        import control as ct  # on first use: python-control is slow to import
+
         t, dt = self.tuning, self.dt
         jff = self.inertia(mode) * t.torque_ff
         vff = t.velocity_ff
@@ -364,6 +370,8 @@ class DriveModel:
         N ddq_ref) and ``tau_L`` (kappa f / N) [N.m]; outputs ``theta, omega, T, u``.
         States: plant (theta, omega, T), integrator, and the delayed command if any.
         """
+        import control as ct  # on first use: python-control is slow to import
+
         return ct.interconnect(
             [self.plant_discrete(mode), self.controller_discrete(mode),
              delay_ss(self.tuning.delay_steps, self.dt)],
@@ -378,6 +386,8 @@ class DriveModel:
         The plant here has states (omega, T) only: the position state is unobservable from
         omega, and its pole at z = 1 would otherwise spoil the margin computation.
         """
+        import control as ct  # on first use: python-control is slow to import
+
         t, dt = self.tuning, self.dt
         pi = ct.ss([[1.0]], [[t.ki * dt]], [[1.0]], [[t.kv]], dt, inputs=["e"],
                    outputs=["u_raw"], name="pi")
@@ -390,6 +400,8 @@ class DriveModel:
 
     def position_open_loop(self, mode: int = MOTORING) -> ct.StateSpace:
         """Discrete open position loop kp * (closed velocity loop omega_cmd -> theta)."""
+        import control as ct  # on first use: python-control is slow to import
+
         t, dt = self.tuning, self.dt
         pi = ct.ss([[1.0]], [[t.ki * dt]], [[1.0]], [[t.kv]], dt, inputs=["e"],
                    outputs=["u_raw"], name="pi")
