@@ -277,3 +277,14 @@ def test_og5_study_resolves_an_optimal_gcode_case(tmp_path, fmus):
     programmed = replace(cfg, cases=(replace(cfg.cases[0], feed="programmed"),))
     slow = run_study(programmed, progress=False, fmu=fmu).cases["pocket"].trajectory
     assert slow.duration > feeds["pocket"].toolpath.duration
+
+
+def test_the_reserve_grows_as_the_failing_check_asks():
+    from og5_fmi.study.feed import _next_reserve
+
+    assert _next_reserve(0.1, 0.05, None) == pytest.approx(0.15)  # a loop that cannot follow
+    tight = {"utilisation_pct": 127.6, "allowed_pct": 100.0}
+    r = _next_reserve(0.1, 0.05, tight)  # speeds down by sqrt(100 / 127.6)
+    assert 1.0 - r == pytest.approx(0.9 * math.sqrt(100.0 / 127.6))
+    assert _next_reserve(0.1, 0.05, {"utilisation_pct": 101.0, "allowed_pct": 100.0}) == \
+        pytest.approx(0.15)  # never less than the step

@@ -66,7 +66,7 @@ def feed_figure(result):
     ax.set_xlabel("path position s [m]")
     ax.set_ylabel("path speed [m/s]")
     ax.set_title(f"{result.path.name}: time-optimal feed, cycle {result.toolpath.duration:.4g} s "
-                 f"(reserve {100 * prof.reserve:g} %)"
+                 f"(reserve {100 * prof.reserve:.3g} %)"
                  + ("" if result.verified else "; closed loop FAILS a check"))
     ax.legend(fontsize=8, markerscale=2, title="binding constraint")
     return fig
@@ -83,7 +83,7 @@ def feed_lines(doc: dict[str, Any], out: Path) -> list[str]:
     top = ", ".join(f"{k} {100 * x / doc['length_m']:.0f} %" for k, x in
                     sorted(share.items(), key=lambda kv: -kv[1])[:4])
     return [f"feed: {doc['path']}: {doc['length_m']:.4g} m in {doc['cycle_time_s']:.4g} s "
-            f"(time-optimal, {100 * doc['reserve']:g} % reserve on every limit; top path "
+            f"(time-optimal, {100 * doc['reserve']:.3g} % reserve on every limit; top path "
             f"speed {doc['max_path_speed_m_s']:.4g} m/s)",
             f"  binding along the path: {top}",
             f"  closed loop: {'every check passes' if v['all_ok'] else 'a check FAILS'} "

@@ -90,6 +90,17 @@ def _verify(toolpath: ToolPath, config: StudyConfig, folder: Path, fmu, f_tool
     return summary, summary["verdict"]["configured"]
 
 
+def _next_reserve(r: float, step: float, tightest: dict | None) -> float:
+    """The reserve after a failed try: ``r + step``, or more when the tightest check says so:
+    efforts and energies grow with the square of the speed, so a check at ``u`` % of an
+    allowed ``a`` % asks the speeds down by ``sqrt(a / u)`` (a loop that cannot follow: the
+    step)."""
+    if not tightest or tightest["utilisation_pct"] <= tightest["allowed_pct"]:
+        return r + step
+    keep = (1.0 - r) * (tightest["allowed_pct"] / tightest["utilisation_pct"]) ** 0.5
+    return max(r + step, 1.0 - keep)
+
+
 def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
                f_tool=(0.0, 0.0, 0.0), reserve: float = 0.1, step: float = 0.05,
                max_reserve: float = 0.5, grid_points: int = 400,
@@ -107,8 +118,9 @@ def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
     f_tool : 3 float
         Constant tool force [N].
     reserve, step, max_reserve : float
-        The share of every limit kept free in the first optimisation, how much more after
-        a failed verification, and the most tried [1].
+        The share of every limit kept free in the first optimisation, how much more at
+        least after a failed verification (more when the failing check's utilisation asks
+        for it: :func:`_next_reserve`), and the most tried [1].
     grid_points : int
         toppra's grid.
     jerk : float, optional
@@ -136,7 +148,7 @@ def feed_study(path: TaskPath, config: StudyConfig | None = None, fmu=None,
                              **({"loop": head["loop"]} if "loop" in head else {})})
             if head["all_ok"] or r + step > max_reserve + 1e-12:
                 break
-            r += step
+            r = min(max_reserve, _next_reserve(r, step, head.get("tightest")))
     if summary is None:
         raise FeedError(f"path {path.name!r}: the closed loop cannot follow the optimal "
                         f"profile even with a {100 * r:g} % reserve: {head['loop']}")
