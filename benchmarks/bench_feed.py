@@ -56,7 +56,7 @@ def main() -> None:
         res = feed_study(path)
         t_study = median_time(lambda path=path: feed_study(path), args.repeat, 0)
         print(f"| {label} | {t_cmd:.2f} | {1e3 * t_opt:.0f} | {t_study:.2f} | "
-              f"{res.toolpath.duration:.4g} | {100 * res.profile.reserve:g} % |")
+              f"{res.toolpath.duration:.4g} | {100 * res.profile.reserve:.3g} % |")
     print(f"\nthe paper's Traj II at 1 m/s (smooth law): "
           f"{paper_case('traj2-gamma45').duration:.4g} s of motion at constant speed")
 
