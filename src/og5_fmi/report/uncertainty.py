@@ -108,8 +108,8 @@ def uncertainty_markdown(summary: Mapping[str, Any]) -> list[str]:
              "selection (motor, drive, mechanics; bus, emergency stop and envelopes at "
              "nominal only). Robust: passes at nominal and in at least "
              f"{100 * u['robust_probability']:g} % of the draws; fragile: passes at nominal, "
-             "in fewer of the draws; fails: fails at nominal. Probabilities +- one Monte Carlo standard "
-             "error.", ""]
+             "in fewer of the draws; fails: fails at nominal. Probabilities +- one Monte "
+             "Carlo standard error.", ""]
     lines += _set_section("Configured motors", u, figs.get("configured"))
     if "smallest_suitable" in u:
         lines += _set_section("Smallest suitable set", u["smallest_suitable"],
