@@ -331,3 +331,21 @@ def test_sweep_draws_need_the_closed_loop_and_a_valid_table():
                                  "uncertainty": {"samples": 5, "seed": 2, "method": "sobol"}})
     assert (cfg.uncertainty_samples, cfg.uncertainty_seed, cfg.uncertainty_method) == \
         (5, 2, "sobol")
+
+
+def test_the_draws_p95_is_a_sweep_objective(tmp_path, fmus):
+    from og5_fmi.report.sweep import sweep_summary, write_sweep
+    from og5_fmi.sweep import run_sweep
+    from og5_fmi.sweep.config import SweepError
+
+    with pytest.raises(SweepError, match=r"set \[uncertainty\] samples"):
+        _loop_sweep(uncertainty_samples=0, best="loop_util_p95")
+    cfg = _loop_sweep(best="loop_util_p95", pareto=("energy", "loop_util_p95"),
+                      gear_ratios=(60.0,))
+    run = run_sweep(cfg, tmp_path / "s.sqlite", workers=0, chunk_size=2, progress=False)
+    text, found = sweep_summary(run, cfg)
+    best = min((r for r in run.rows if r["loop_util_p95"] is not None),
+               key=lambda r: r["loop_util_p95"])
+    assert found and f"point {best['point']}:" in text and "of its draws (p95" in text
+    paths = write_sweep(run, cfg, tmp_path)
+    assert paths["heatmap_loop_util_p95"].stat().st_size > 1000

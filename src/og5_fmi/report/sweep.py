@@ -266,5 +266,8 @@ def sweep_summary(run: SweepRun, cfg: SweepConfig) -> tuple[str, bool]:
         f"{cfg.best} = {best[cfg.best]:.6g}, max utilisation "
         f"{best['max_utilisation']:.1f} %"
         + (f", closed loop {best['loop_max_utilisation']:.1f} %"
-           if best.get("loop_max_utilisation") is not None else ""))
+           if best.get("loop_max_utilisation") is not None else "")
+        + (f", passes in {100 * best['pass_probability']:.0f} % of its draws (p95 "
+           f"{best['loop_util_p95']:.1f} %)" if best.get("pass_probability") is not None
+           else ""))
     return "\n".join(map(console_text, lines)), True  # no escape sequences from names

@@ -34,15 +34,16 @@ LOOP_COLUMNS = (
     + tuple(f"loop_util_{k}_{i}" for i in _AX for k in ("peak", "rms", "speed"))
     + tuple(f"loop_util_{i}" for i in _AX) + ("loop_max_utilisation",)
 )
-#: Columns usable as objectives (all minimised; the closed-loop ones need closed_loop).
-OBJECTIVES = METRIC_COLUMNS + UTIL_COLUMNS + LOOP_COLUMNS
+#: With ``[uncertainty] samples``: the share of the point's draws whose closed loop follows
+#: with ``loop_max_utilisation <= 100`` [1], and that utilisation's 95 % percentile [%].
+UNCERTAINTY_COLUMNS = ("pass_probability", "loop_util_p95")
+#: Columns usable as objectives (all minimised; the closed-loop ones need closed_loop,
+#: ``loop_util_p95`` also ``[uncertainty] samples``).
+OBJECTIVES = METRIC_COLUMNS + UTIL_COLUMNS + LOOP_COLUMNS + UNCERTAINTY_COLUMNS[1:]
 #: Text and integer columns (the rest are REAL).
 TEXT_COLUMNS = {"prismatic_motor", "wrist_motor", "reason", "loop_reason"}
 
 
-#: With ``[uncertainty] samples``: the share of the point's draws whose closed loop follows
-#: with ``loop_max_utilisation <= 100`` [1], and that utilisation's 95 % percentile [%].
-UNCERTAINTY_COLUMNS = ("pass_probability", "loop_util_p95")
 
 
 def sweep_columns(closed_loop: bool, uncertainty: bool = False) -> tuple[str, ...]:

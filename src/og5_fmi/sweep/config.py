@@ -42,7 +42,7 @@ from og5_fmi.schema import (
     read_toml,
     subtable,
 )
-from og5_fmi.sweep.columns import LOOP_COLUMNS, OBJECTIVES
+from og5_fmi.sweep.columns import LOOP_COLUMNS, OBJECTIVES, UNCERTAINTY_COLUMNS
 
 __all__ = ["SCHEMA_VERSION", "RunOptions", "SweepConfig", "SweepError", "config_differences",
            "read_sweep_file"]
@@ -325,6 +325,10 @@ class SweepConfig:
                 raise SweepError(f"unknown objective {name!r}; known: {', '.join(OBJECTIVES)}")
         if not self.pareto:
             raise SweepError("objectives.pareto needs at least one objective")
+        drawn = [n for n in (*self.pareto, self.best) if n in UNCERTAINTY_COLUMNS]
+        if drawn and not self.uncertainty_samples:
+            raise SweepError(f"objectives {', '.join(dict.fromkeys(drawn))} are figures of the "
+                             "draws: set [uncertainty] samples = N (and closed_loop = true)")
         loop = [n for n in (*self.pareto, self.best) if n in LOOP_COLUMNS]
         if loop and not self.closed_loop:
             raise SweepError(f"objectives {', '.join(dict.fromkeys(loop))} are closed-loop "
