@@ -288,3 +288,13 @@ def test_the_reserve_grows_as_the_failing_check_asks():
     assert 1.0 - r == pytest.approx(0.9 * math.sqrt(100.0 / 127.6))
     assert _next_reserve(0.1, 0.05, {"utilisation_pct": 101.0, "allowed_pct": 100.0}) == \
         pytest.approx(0.15)  # never less than the step
+
+
+def test_signed_list_options_take_a_leading_minus():
+    from og5_fmi.cli import build_parser, signed_values
+
+    argv = signed_values(["cosim", "--case", "traj2-gamma45", "--offset", "-0.05,0,0"])
+    assert build_parser().parse_args(argv).offset == "-0.05,0,0"
+    argv = signed_values(["feed", "--case", "traj2-gamma45", "--f-tool", "-10,0,-5"])
+    assert build_parser().parse_args(argv).f_tool == "-10,0,-5"
+    assert signed_values(["cosim", "--offset"]) == ["cosim", "--offset"]  # argparse says

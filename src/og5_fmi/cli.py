@@ -461,6 +461,24 @@ def _run(args) -> int:
         return int(args.func(args) or 0)
 
 
+#: Options whose value is a comma list of signed numbers (argparse would read a leading
+#: minus, ``--offset -0.05,0,0``, as another option).
+SIGNED_LISTS = ("--offset", "--f-tool")
+
+
+def signed_values(argv: Sequence[str]) -> list[str]:
+    """``argv`` with each ``OPTION -x,y,z`` of :data:`SIGNED_LISTS` joined into
+    ``OPTION=-x,y,z``, so that a leading minus is a value, not an option."""
+    out, it = [], iter(argv)
+    for a in it:
+        if a in SIGNED_LISTS:
+            nxt = next(it, None)
+            out.append(a if nxt is None else f"{a}={nxt}")
+        else:
+            out.append(a)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``og5`` console script.
 
@@ -472,7 +490,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from og5_fmi.processes import Terminated, install_signal_handlers
 
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(signed_values(sys.argv[1:] if argv is None else argv))
     saved = install_signal_handlers()
     try:
         return _run(args)
