@@ -218,10 +218,7 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
 def _count(name: str, lo: int, hi: int):
     """An argparse type: an integer in [lo, hi], else a message naming the option."""
     def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            v = None
+        v = int(text) if text.strip().lstrip("+-").isdigit() else None
         if v is None or not lo <= v <= hi:
             raise argparse.ArgumentTypeError(f"{name} must be an integer in [{lo}, {hi}], "
                                              f"got {text!r}")
@@ -273,33 +270,18 @@ def cmd_cosim(args) -> int:
     return 0
 
 
-def _feed_path(args):
-    """The path ``og5 feed`` is asked about: a paper case's geometry, a CSV tool path or an NC
-    program (an NC program's coordinates relative to the cube centre)."""
-    from og5_fmi.analysis.feed_path import paper_path, program_path, toolpath_path
-    from og5_fmi.analysis.gcode import read_gcode
-    from og5_fmi.analysis.params import load_machine
-    from og5_fmi.analysis.toolpath import ToolPath
-    from og5_fmi.analysis.trajectory import case_trajectory
-
-    geometry = load_machine(args.params).geometry
-    if args.case:
-        return paper_path(case_trajectory(args.case, radius=args.radius, centre=geometry.dr))
-    if args.csv:
-        return toolpath_path(ToolPath.from_csv(args.csv))
-    return program_path(read_gcode(args.gcode, origin=geometry.dr))
-
-
 def cmd_feed(args) -> int:
     """``og5 feed``: the time-optimal feed along a path with the configured motors, verified
     in the closed loop."""
     from og5_fmi.report.feed import feed_document, feed_lines, write_feed
     from og5_fmi.study import load_config
-    from og5_fmi.study.feed import feed_study
+    from og5_fmi.study.feed import feed_path, feed_study
 
     out = Path(args.out)  # checked before any work (_run)
     config = load_config(args.config)
-    result = feed_study(_feed_path(args), config, fmu=args.fmu, f_tool=_offset(args.f_tool),
+    path = feed_path(case=args.case, csv=args.csv, gcode=args.gcode, radius=args.radius,
+                     params=args.params)
+    result = feed_study(path, config, fmu=args.fmu, f_tool=_offset(args.f_tool),
                         reserve=args.reserve, jerk=args.jerk)
     write_feed(result, out)
     print("\n".join(feed_lines(feed_document(result), out)))

@@ -26,7 +26,7 @@ from og5_fmi.study.drives import bus_voltages, equip
 from og5_fmi.study.electrical import electrical_inputs
 from og5_fmi.study.run import prepare_draws, run_study
 
-__all__ = ["FeedResult", "feed_study", "resolve_feed_cases"]
+__all__ = ["FeedResult", "feed_path", "feed_study", "resolve_feed_cases"]
 
 #: The name of the verification's study case.
 CASE = "feed"
@@ -61,6 +61,27 @@ class FeedResult:
     summary: dict
     attempts: list
     drives: dict
+
+
+def feed_path(case: str | None = None, csv: str | Path | None = None,
+              gcode: str | Path | None = None, radius: float = 0.2,
+              params: str | Path | None = None) -> TaskPath:
+    """The path ``og5 feed`` is asked about (exactly one of ``case``, ``csv``, ``gcode``): a
+    paper case's geometry at ``radius`` [m], a CSV tool path (its timing dropped) or an NC
+    program (its coordinates relative to the cube centre of the machine ``params``)."""
+    from og5_fmi.analysis.feed_path import paper_path, program_path, toolpath_path
+    from og5_fmi.analysis.gcode import read_gcode
+    from og5_fmi.analysis.params import load_machine
+    from og5_fmi.analysis.trajectory import case_trajectory
+
+    if sum(x is not None for x in (case, csv, gcode)) != 1:
+        raise FeedError("give exactly one of case, csv, gcode")
+    geometry = load_machine(params).geometry
+    if case is not None:
+        return paper_path(case_trajectory(case, radius=radius, centre=geometry.dr))
+    if csv is not None:
+        return toolpath_path(ToolPath.from_csv(csv))
+    return program_path(read_gcode(gcode, origin=geometry.dr))
 
 
 def _pinned(config: StudyConfig, fmu) -> tuple[Any, StudyConfig]:
