@@ -22,6 +22,7 @@ from dataclasses import dataclass, replace
 from typing import TypeVar
 
 from og5_fmi.errors import ParameterError
+from og5_fmi.model.electrical import DEFAULT_POLE_PAIRS
 
 #: A :class:`~og5_fmi.analysis.catalog.Motor` (this module cannot import the catalogue,
 #: which imports it): any dataclass with the fields :class:`MotorElectrical` reads.
@@ -171,6 +172,12 @@ class MotorElectrical:
         if self.back_emf_constant is not None:
             return self.back_emf_constant
         return self.torque_constant / math.sqrt(3.0)
+
+    @property
+    def pole_pair_count(self) -> float:
+        """The pole pairs p [1]; :data:`og5_fmi.model.electrical.DEFAULT_POLE_PAIRS` when the
+        catalogue omits them (the loop, the checks, the envelope and the feed use this)."""
+        return DEFAULT_POLE_PAIRS if self.pole_pairs is None else float(self.pole_pairs)
 
     def hot_resistance(self, temperature: float | None = None) -> float:
         """Phase-to-phase resistance at the winding temperature [ohm].

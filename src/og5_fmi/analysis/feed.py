@@ -42,7 +42,6 @@ from og5_fmi.analysis.feed_path import TaskPath, joint_path
 from og5_fmi.analysis.params import Machine
 from og5_fmi.analysis.toolpath import ToolPath
 from og5_fmi.errors import Og5Error
-from og5_fmi.model.electrical import DEFAULT_POLE_PAIRS
 from og5_fmi.model.names import JOINTS
 
 __all__ = ["AxisLimits", "FeedError", "FeedProfile", "axis_limits", "optimal_feed",
@@ -94,16 +93,12 @@ def voltage_corner(m: Motor) -> float:
     is conservative."""
     i = m.torque_limit / m.torque_constant
     e1 = m.ke / math.sqrt(3.0)  # phase back-EMF per rad/s
-    r, x1 = 0.5 * m.hot_resistance(), _pole_pairs(m) * 0.5 * m.inductance * i
+    r, x1 = 0.5 * m.hot_resistance(), m.pole_pair_count * 0.5 * m.inductance * i
     vp = m.voltage_limit / math.sqrt(6.0)
     a, b, c = e1 * e1 + x1 * x1, 2.0 * e1 * r * i, (r * i) ** 2 - vp * vp
     if c >= 0.0:
         return 0.0  # the resistance alone takes the voltage at peak current
     return (-b + math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)
-
-
-def _pole_pairs(m: Motor) -> float:
-    return DEFAULT_POLE_PAIRS if m.pole_pairs is None else float(m.pole_pairs)
 
 
 def _axis(i: int, m: Motor, screw: BallScrew, machine: Machine) -> tuple:
@@ -198,11 +193,17 @@ def _efforts(machine: Machine, lim: AxisLimits, f_tool):
     return w
 
 
+def _reserved_torques(lim: AxisLimits, reserve: float) -> tuple[np.ndarray, np.ndarray]:
+    """The motor torque limits less the friction margin, and the output torque limits, each
+    scaled by ``1 - reserve`` (5,) [N.m | N.m]."""
+    keep = 1.0 - reserve
+    return (keep * np.asarray(lim.torque) - np.asarray(lim.friction),
+            keep * np.asarray(lim.output_torque))
+
+
 def _bounds(lim: AxisLimits, reserve: float) -> tuple[np.ndarray, np.ndarray]:
     """(F, g) of ``F w <= g``: |motor torque| and |output torque| within their limits."""
-    keep = 1.0 - reserve
-    torque = keep * np.asarray(lim.torque) - np.asarray(lim.friction)
-    out = keep * np.asarray(lim.output_torque)
+    torque, out = _reserved_torques(lim, reserve)
     rows, g = [], []
     for i in range(5):
         for sign in (1.0, -1.0):
@@ -214,7 +215,7 @@ def _bounds(lim: AxisLimits, reserve: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(rows), np.array(g)
 
 
-def _constraints(path, grid, w, lim: AxisLimits, reserve: float, feed):
+def _constraints(w, lim: AxisLimits, reserve: float, feed):
     """The toppra constraints: joint speed, path speed (the feed), torque."""
     import toppra.constraint as tc
     from toppra.constraint.linear_second_order import canlinear_colloc_to_interpolate
@@ -255,14 +256,12 @@ def _utilisation(path, grid, s_dot, w, lim: AxisLimits, reserve: float, feed) ->
     s_dd = np.concatenate([s_dd, s_dd[-1:]])
     q, qs, qss = path(grid), path(grid, 1), path(grid, 2)
     ww = w(q, qs * s_dot[:, None], qss * s_dot[:, None] ** 2 + qs * s_dd[:, None])
-    keep = 1.0 - reserve
-    torque = keep * np.asarray(lim.torque) - np.asarray(lim.friction)
+    torque, output = _reserved_torques(lim, reserve)
     f = np.interp(grid, feed[0], feed[1])
     with np.errstate(divide="ignore", invalid="ignore"):
-        out = {"speed": np.abs(qs * s_dot[:, None]) / (keep * np.asarray(lim.speed)),
+        out = {"speed": np.abs(qs * s_dot[:, None]) / ((1.0 - reserve) * np.asarray(lim.speed)),
                "torque": np.abs(ww[:, :5]) / torque,
-               "output_torque": np.nan_to_num(np.abs(ww[:, 5:]) / (keep * np.asarray(
-                   lim.output_torque)), nan=0.0),
+               "output_torque": np.nan_to_num(np.abs(ww[:, 5:]) / output, nan=0.0),
                "feed": np.where(np.isfinite(f), s_dot / f, 0.0)[:, None]}
     return out
 
@@ -323,7 +322,7 @@ def optimal_feed(path: TaskPath, machine: Machine, motors: Sequence[Motor],
     ft = np.asarray(f_tool, dtype=float)
     w = _efforts(machine, lim, ft)
     feed = (path.s, path.feed)
-    solver = algo.TOPPRA(_constraints(jp, grid, w, lim, reserve, feed), jp, gridpoints=grid,
+    solver = algo.TOPPRA(_constraints(w, lim, reserve, feed), jp, gridpoints=grid,
                          parametrizer="ParametrizeConstAccel")
     sdd, sd, _ = solver.compute_parameterization(0.0, 0.0)
     if sd is None:
@@ -378,18 +377,15 @@ def timed_toolpath(path: TaskPath, profile: FeedProfile, dt: float = 1e-3,
     :class:`~og5_fmi.analysis.toolpath.ToolPath` (P and v by cubic splines in s; v
     normalised), ready for the closed loop or a CSV tool path; with ``jerk`` [m/s3] the
     profile's path jerk limited first (:func:`smoothed_positions`)."""
-    if jerk is None:
-        duration = profile.cycle_time
-        where = lambda t: profile_positions(profile, t)  # noqa: E731
-    else:
+    if jerk is not None:
         ts, ss = smoothed_positions(profile, jerk)
-        duration = float(ts[-1])
-        where = lambda t: np.interp(t, ts, ss)  # noqa: E731
+    duration = profile.cycle_time if jerk is None else float(ts[-1])
     n = int(math.floor(duration / dt)) + 1
     t = np.arange(n) * dt
     if duration - t[-1] > 1e-9 * dt:
         t = np.append(t, duration)
-    s = np.clip(where(t), 0.0, path.length)
+    s = profile_positions(profile, t) if jerk is None else np.interp(t, ts, ss)
+    s = np.clip(s, 0.0, path.length)
     p = CubicSpline(path.s, path.p, axis=0)(s)
     v = CubicSpline(path.s, path.v, axis=0)(s)
     v /= np.linalg.norm(v, axis=1)[:, None]

@@ -106,7 +106,6 @@ from og5_fmi.model.drive import (
     total_inertia,
     winding_voltage,
 )
-from og5_fmi.model.electrical import DEFAULT_POLE_PAIRS
 from og5_fmi.model.ops import MATH
 
 if TYPE_CHECKING:  # python-control is imported where a system is built (slow import)
@@ -117,12 +116,6 @@ __all__ = ["BACKDRIVING", "MOTORING", "ControlResult", "DriveModel", "SampleResu
 
 MOTORING = 0
 BACKDRIVING = 1
-
-
-def _pole_pairs(m: Motor) -> float:
-    """The motor's pole pairs; :data:`og5_fmi.model.electrical.DEFAULT_POLE_PAIRS` when the
-    catalogue omits them."""
-    return DEFAULT_POLE_PAIRS if m.pole_pairs is None else float(m.pole_pairs)
 
 
 class ControlResult(NamedTuple):
@@ -204,7 +197,7 @@ class DriveModel:
             delay=float(t.delay_steps), j_mt=self.j_mt, m_load=self.load_inertia, eta=self.eta,
             j_mot=self.inertia(MOTORING), j_back=self.inertia(BACKDRIVING),
             l_ph=0.5 * m.inductance, tau_i=self.tau_i, w_t=tr.transition_speed, dt=self.dt,
-            e_a=e_a, phi_a=phi_a, ke=m.ke, pp=_pole_pairs(m)))
+            e_a=e_a, phi_a=phi_a, ke=m.ke, pp=m.pole_pair_count))
 
     # ---- exact zero-order-hold step for any kappa
     def discrete(self, kappa: float) -> tuple[tuple, tuple]:

@@ -62,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from og5_fmi.analysis.catalog import Motor
-from og5_fmi.model.electrical import DEFAULT_POLE_PAIRS, current_interval, voltage_demand
+from og5_fmi.model.electrical import current_interval, voltage_demand
 from og5_fmi.model.ops import NUMPY
 from og5_fmi.sizing.duty import DutyCycle, SizingError, rms
 
@@ -200,7 +200,7 @@ def check_max_speed(cycle: DutyCycle, motor: Motor, allowed: float = 100.0) -> C
 
 def _electrical(motor: Motor) -> tuple[float, float, float, float]:
     """``(k_e, R_ph hot, L_ph, p)`` of ``motor`` for :mod:`og5_fmi.model.electrical`."""
-    p = DEFAULT_POLE_PAIRS if motor.pole_pairs is None else float(motor.pole_pairs)
+    p = motor.pole_pair_count
     return motor.ke, 0.5 * motor.hot_resistance(), 0.5 * motor.inductance, p
 
 

@@ -107,7 +107,7 @@ class Winding:
         m = motor.modulation_limit if modulation is None else float(modulation)
         if not (np.isfinite(m) and 0 < m <= 1.2):
             raise SizingError(f"{motor.name}: modulation limit must be in (0, 1.2], got {m}")
-        p = DEFAULT_POLE_PAIRS if motor.pole_pairs is None else float(motor.pole_pairs)
+        p = motor.pole_pair_count
         return cls(motor.hot_resistance(), motor.inductance, motor.ke, motor.torque_constant,
                    p, m * u)
 

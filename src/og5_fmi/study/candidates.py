@@ -41,7 +41,7 @@ from og5_fmi.study.mechanics import axis_mechanics, gravity_loads, load_inertias
 from og5_fmi.study.prepare import Prepared
 
 __all__ = ["CandidateContext", "VerificationError", "Verified", "candidate_context",
-           "candidate_motors", "run_loops",
+           "candidate_motors", "loop_spec", "run_loops",
            "select_closed_loop_axes", "set_runner", "verify_selection"]
 
 _FAMILY_AXES = {"prismatic": (0, 1, 2), "wrist": (3, 4)}
@@ -186,17 +186,19 @@ def _trials(prep: Prepared, results: Mapping[str, CosimResult], ctx: CandidateCo
     return trials
 
 
+def loop_spec(prep: Prepared, motors, case: str, screws=None) -> LoopSpec:
+    """The closed loop of ``case`` in ``prep`` with ``motors`` (equipped, per joint) and
+    ``screws`` (one ball screw for the three prismatic axes or three; None the catalogue's),
+    with the case's tool force."""
+    return LoopSpec(prep.trajectories[case], prep.machine, motors, dt=prep.config.dt,
+                    fmu_path=prep.fmu, catalog=prep.catalog, screw=screws,
+                    f_tool=prep.f_tool.get(case, (0.0, 0.0, 0.0)))
+
+
 def run_loops(prep: Prepared, jobs: Sequence[tuple]) -> list[CosimResult | CosimError]:
     """The closed loops of ``jobs`` ``(equipped motors per joint, case name[, screws])``,
-    in one batch, each case with its tool force; ``screws`` one ball screw for the three
-    prismatic axes or three (default the catalogue's)."""
-    cfg = prep.config
-    specs = [LoopSpec(prep.trajectories[job[1]], prep.machine, job[0], dt=cfg.dt,
-                      fmu_path=prep.fmu, catalog=prep.catalog,
-                      screw=job[2] if len(job) > 2 else None,
-                      f_tool=prep.f_tool.get(job[1], (0.0, 0.0, 0.0)))
-             for job in jobs]
-    return closed_loop_runs(specs)
+    in one batch (:func:`loop_spec`)."""
+    return closed_loop_runs([loop_spec(prep, *job) for job in jobs])
 
 
 def _check_drives(prep: Prepared, tr: _Trial, ctx: CandidateContext) -> None:

@@ -23,7 +23,6 @@ from og5_fmi.cosim import CosimError
 from og5_fmi.files import atomic_write_text
 from og5_fmi.study.config import CaseConfig, StudyConfig, default_config
 from og5_fmi.study.drives import bus_voltages, equip
-from og5_fmi.study.electrical import electrical_inputs
 from og5_fmi.study.run import prepare_draws, run_study
 
 __all__ = ["FeedResult", "feed_path", "feed_study", "resolve_feed_cases"]
@@ -88,11 +87,11 @@ def _pinned(config: StudyConfig, fmu) -> tuple[Any, StudyConfig]:
     """The prepared study with its motors equipped with the largest drive of their family
     (chosen by the study's drive rounds on the config's cases), and the config naming them."""
     quiet = replace(config, samples=0, select=False, monolithic=False)
-    prep, _, _ = prepare_draws(quiet, fmu)
+    prep, inputs, _ = prepare_draws(quiet, fmu)
     fam = {"prismatic": [m.drive for m in prep.motors[:3]],
            "wrist": [m.drive for m in prep.motors[3:]]}
     big = {k: max(v, key=lambda d: (d.peak_current, d.continuous_current)) for k, v in fam.items()}
-    u_min = bus_voltages(electrical_inputs(quiet).bus)[0]
+    u_min = bus_voltages(inputs.bus)[0]
     motors = tuple(equip(m, big[m.family], u_min) for m in prep.motors)
     pinned = replace(quiet, prismatic_drive=big["prismatic"].name, wrist_drive=big["wrist"].name)
     return replace(prep, motors=motors), pinned

@@ -38,7 +38,7 @@ from og5_fmi.analysis.catalog import BallScrew, Motor
 from og5_fmi.analysis.draws import Uncertain, space_of, values_by_owner
 from og5_fmi.analysis.sampling import scale_draws, unit_draws
 from og5_fmi.analysis.tolerance import bands, machine_doc, with_values
-from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs
+from og5_fmi.cosim import CosimError, CosimResult, closed_loop_runs
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
 from og5_fmi.processes import terminate_pool, worker_init
@@ -46,6 +46,7 @@ from og5_fmi.sizing import Check, SizingMargins
 from og5_fmi.sizing.bus import BusParameters
 from og5_fmi.sizing.mechanics_data import Mechanics
 from og5_fmi.study.axes import axis_sizing, closed_loop_cycles
+from og5_fmi.study.candidates import loop_spec
 from og5_fmi.study.drives import bus_voltages, drive_fits, equip
 from og5_fmi.study.mechanics import axis_mechanics, load_inertias, static_loads
 from og5_fmi.study.prepare import Prepared
@@ -251,26 +252,10 @@ def _loops(sets: Sequence[DrawnSet], threads: int | None = None
     if not sets:
         return []
     cases = list(sets[0].prep.trajectories)
-    jobs, preps = [], []
-    for d in sets:
-        for c in cases:
-            jobs.append((d.motors, c, d.screws))
-            preps.append(d.prep)
-    runs = _run_jobs(preps, jobs, threads)
+    runs = closed_loop_runs([loop_spec(d.prep, d.motors, c, d.screws)
+                             for d in sets for c in cases], threads=threads)
     n = len(cases)
     return [dict(zip(cases, runs[k * n:(k + 1) * n], strict=True)) for k in range(len(sets))]
-
-
-def _run_jobs(preps: Sequence[Prepared], jobs: Sequence[tuple], threads: int | None = None
-              ) -> list:
-    """:func:`run_loops` of jobs that each carry their own (drawn) machine: grouped by
-    ``prep`` object, so one batch still runs them all."""
-    specs = []
-    for p, (motors, case, screws) in zip(preps, jobs, strict=True):
-        specs.append(LoopSpec(p.trajectories[case], p.machine, motors, dt=p.config.dt,
-                              fmu_path=p.fmu, catalog=p.catalog, screw=screws,
-                              f_tool=p.f_tool.get(case, (0.0, 0.0, 0.0))))
-    return closed_loop_runs(specs, threads=threads)
 
 
 class _Table:
