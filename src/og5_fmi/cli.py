@@ -464,7 +464,8 @@ def signed_values(argv: Sequence[str]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``og5`` console script.
 
-    Exit status: 0 done, 2 bad input (one line on stderr), 130 interrupted (SIGINT),
+    Exit status: 0 done, 2 bad input (one line on stderr), 1 what the machine could not do
+    (a full disk: one line naming the folder), 130 interrupted (SIGINT),
     128 + N terminated by signal N (SIGTERM, SIGHUP); one line on stderr, no traceback
     (further signals are ignored while the run cleans up).
     """
@@ -478,7 +479,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run(args)
     except Og5Error as exc:
         print(f"og5: error: {one_line(exc)}", file=sys.stderr)
-        return 2
+        return exc.exit_status
     except KeyboardInterrupt:
         print("og5: interrupted", file=sys.stderr)
         return 130

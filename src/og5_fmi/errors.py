@@ -10,14 +10,28 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    'check_finite', 'GCodeError', 'NonFiniteInputError', 'Og5Error', 'ParameterError',
+    'check_finite', 'DiskFullError', 'GCodeError', 'NonFiniteInputError', 'Og5Error',
+    'ParameterError',
     'raise_first', 'sample_label', 'StrokeLimitError', 'ToolAxisError', 'TrajectoryError',
     'UnreachablePoseError', 'WristRangeError', 'WristSingularityError'
 ]
 
 
 class Og5Error(Exception):
-    """Base class of every error raised by og5-fmi."""
+    """Base class of every error raised by og5-fmi.
+
+    ``exit_status`` is the ``og5`` command's exit status for it: 2 for the user's input
+    (the default), 1 for what the machine could not do (:class:`DiskFullError`)."""
+
+    exit_status = 2
+
+
+class DiskFullError(Og5Error, OSError):
+    """The file system holding an output folder is full (or over quota): the message names
+    the folder, the space still free and, where known, the space needed. Never a reason to
+    call existing results damaged; what was published before stays as it was."""
+
+    exit_status = 1
 
 
 class ParameterError(Og5Error, ValueError):

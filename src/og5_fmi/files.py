@@ -4,13 +4,64 @@ so an interrupted run never leaves a half-written file."""
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
+from og5_fmi.errors import DiskFullError
+
 __all__ = [
-    'atomic_write_bytes', 'atomic_write_text'
+    'atomic_write_bytes', 'atomic_write_text', 'disk_full_guard', 'is_disk_full'
 ]
+
+#: errno values meaning "no space left": a full disk and an exhausted quota.
+_NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """True when ``exc`` is an OSError saying the disk or the user's quota is full."""
+    return isinstance(exc, OSError) and exc.errno in _NO_SPACE
+
+
+def _free_bytes(folder: Path) -> int | None:
+    probe = folder
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    try:
+        return shutil.disk_usage(probe).free
+    except OSError:
+        return None
+
+
+def _mib(n: int) -> str:
+    return f"{n / 2**20:.1f} MiB"
+
+
+@contextlib.contextmanager
+def disk_full_guard(folder: str | os.PathLike, needed: int | None = None,
+                    what: str = "the results") -> Iterator[None]:
+    """Turn a full disk (ENOSPC, EDQUOT) met inside the block into one
+    :class:`~og5_fmi.errors.DiskFullError` naming ``folder``, the space free there and,
+    when given, ``needed`` [bytes]; other errors pass unchanged."""
+    try:
+        yield
+    except OSError as exc:
+        if not is_disk_full(exc):
+            raise
+        folder = Path(folder)
+        free = _free_bytes(folder)
+        parts = [f"no space left on the disk of {str(folder)!r} while writing {what}"]
+        if free is not None:
+            parts.append(f"{_mib(free)} free")
+        if needed is not None:
+            parts.append(f"about {_mib(needed)} needed")
+        error = DiskFullError("; ".join(parts) +
+                              " (the previous results there are kept as they were)")
+        error.errno = exc.errno
+        raise error from None
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
