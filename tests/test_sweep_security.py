@@ -72,8 +72,12 @@ def test_tls_options_are_checked_before_any_connection(tmp_path, capsys):
         err = capsys.readouterr().err
         assert rc == 2 and err.count("\n") == 1 and msg in err, err
     assert dask_security(None) is None and dask_security("tcp://h:1") is None
-    with pytest.raises(SweepError, match="no such file"):
+    with pytest.raises(SweepError, match="--tls-ca-file not found"):
         dask_security("tls://h:1", tmp_path / "no.pem", pem)
+    with pytest.raises(SweepError, match="--tls-ca-file .* is a folder, not a file"):
+        dask_security("tls://h:1", tmp_path, pem)
+    with pytest.raises(SweepError, match="--tls-cert .* is a folder, not a file"):
+        dask_security("tls://h:1", pem, tmp_path)
 
 
 def test_unencrypted_scheduler_is_warned_about(tmp_path, capsys, monkeypatch):

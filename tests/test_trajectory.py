@@ -203,7 +203,7 @@ def test_tool_path_errors(tmp_path):
         ToolPath.from_csv(tmp_path / "none.csv")
     bad = tmp_path / "bad.csv"
     bad.write_text("t,p_x,p_y\n0,0,0\n")
-    with pytest.raises(TrajectoryError, match="missing columns"):
+    with pytest.raises(TrajectoryError, match="lacks the columns p_z, v_x"):
         ToolPath.from_csv(bad)
     bad.write_text("t,p_x,p_y,p_z,v_x,v_y,v_z\n0,0,0,0,0,0,-1\n0.1,0,0,0,0,0,-1\n"
                    "0.1,0,0,0,0,0,-1\n0.3,0,0,0,0,0,-1\n")

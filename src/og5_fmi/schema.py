@@ -23,7 +23,7 @@ import math
 import os
 import stat
 import tomllib
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,8 +32,8 @@ from og5_fmi.errors import Og5Error
 
 __all__ = ["MAX_CASES", "MAX_COSIM_STEPS", "MAX_FILE_BYTES", "MAX_INTEGER", "MAX_MAGNITUDE",
            "MAX_PATH_SAMPLES", "MAX_SWEEP_POINTS", "MAX_TASK_SAMPLES", "MAX_WORKERS",
-           "REQUIRED", "ConfigError", "Field", "Schema", "check_file", "check_keys",
-           "check_limit", "did_you_mean", "read_toml", "subtable"]
+           "REQUIRED", "ConfigError", "CsvTable", "Field", "Schema", "check_file",
+           "check_keys", "check_limit", "did_you_mean", "read_csv", "read_toml", "subtable"]
 
 # ------------------------------------------------------------------ limits
 # Sizes are refused before any work starts, so a config can never exhaust memory or time.
@@ -143,6 +143,91 @@ def read_toml(path: str | os.PathLike, what: str,
         raise error(f"{path}: invalid TOML: {exc}") from exc
     except (OSError, ValueError) as exc:  # e.g. an I/O error, a 5000-digit integer
         raise error(f"{what} {str(path)[:200]!r} cannot be read: {exc}") from exc
+
+
+@dataclass(frozen=True)
+class CsvTable:
+    """A CSV file's header and data rows, as :func:`read_csv` gives them.
+
+    Attributes
+    ----------
+    path : Path
+    names : tuple of str
+        The header's column names without a unit (``"t [s]"`` -> ``"t"``), unique.
+    rows : tuple of tuple of str
+        The data rows (blank rows left out).
+    lines : tuple of int
+        Each data row's line number in the file (1 = the header).
+    """
+
+    path: Path
+    names: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    lines: tuple[int, ...]
+
+    def floats(self, columns: Sequence[str], error: type[Og5Error] = ConfigError) -> Any:
+        """The named columns as an array of shape (rows, len(columns)) [the file's units].
+
+        Raises ``error`` naming the file, the line and the column of the first cell that is
+        missing or not a number (never the cell's text: the file may be anything)."""
+        import numpy as np
+
+        idx = [self.names.index(c) for c in columns]
+        out = np.empty((len(self.rows), len(idx)))
+        for r, row in enumerate(self.rows):
+            for j, i in enumerate(idx):
+                try:
+                    out[r, j] = float(row[i])
+                except IndexError:
+                    raise error(f"{self.path}, line {self.lines[r]}: no value in column "
+                                f"{columns[j]!r} (the row is short)") from None
+                except ValueError:
+                    raise error(f"{self.path}, line {self.lines[r]}: column {columns[j]!r} "
+                                "is not a number") from None
+        return out
+
+
+def read_csv(path: str | os.PathLike, what: str, required: Sequence[str],
+             error: type[Og5Error] = ConfigError) -> CsvTable:
+    """Read the CSV file ``path`` (UTF-8, a byte-order mark allowed, as spreadsheets write).
+
+    The header names columns, a unit in brackets after a name allowed; ``required`` must
+    all be there and no name may appear twice. Errors name the file and the problem, never
+    the file's content (it may be any file, given by mistake).
+
+    Raises
+    ------
+    error
+        Missing, not a regular file, too large, not UTF-8 text, unreadable, empty, a
+        required column missing, a column name repeated, or no data rows.
+    """
+    import csv
+
+    p = check_file(path, what, error)
+    try:
+        with open(p, newline="", encoding="utf-8-sig") as fh:
+            raw = list(csv.reader(fh))
+    except UnicodeDecodeError:
+        raise error(f"{what} {p} is not UTF-8 text") from None
+    except (OSError, csv.Error) as exc:  # e.g. permission denied, a NUL byte
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
+        raise error(f"{what} {p} cannot be read: {why}") from None
+    if not raw:
+        raise error(f"{what} {p} is empty")
+    names = tuple(h.split("[")[0].strip() for h in raw[0])
+    missing = [c for c in required if c not in names]
+    if missing:
+        raise error(f"{what} {p}: the header (line 1) lacks the columns "
+                    f"{', '.join(missing)} (needed: {', '.join(required)})")
+    for k, name in enumerate(names):
+        if name and name in names[:k]:
+            raise error(f"{what} {p}: column {name!r} appears twice in the header (columns "
+                        f"{names.index(name) + 1} and {k + 1}): which one is meant?")
+    body = [(n, tuple(r)) for n, r in enumerate(raw[1:], start=2)
+            if r and any(c.strip() for c in r)]
+    if not body:
+        raise error(f"{what} {p}: no data rows")
+    return CsvTable(p, names, tuple(r for _, r in body), tuple(n for n, _ in body))
 
 
 def did_you_mean(key: str, known: Iterable[str]) -> str:

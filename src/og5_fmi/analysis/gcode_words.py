@@ -28,7 +28,8 @@ class BlockError(Exception):
 
 
 def _strip_comments(text: str) -> str:
-    """The block without ``( ... )`` and ``; ...`` comments (a comment may hold ``;``)."""
+    """The block with ``( ... )`` and ``; ...`` comments blanked out (a comment may hold
+    ``;``); each comment becomes as many spaces, so columns stay those of the line."""
     out = []
     rest = text
     while rest:
@@ -44,7 +45,7 @@ def _strip_comments(text: str) -> str:
         close = rest.find(")", m.end())
         if close < 0:
             raise BlockError("comment '(' is not closed")
-        out.append(" ")
+        out.append(" " * (close + 1 - m.start()))
         rest = rest[close + 1:]
     return "".join(out)
 
@@ -90,7 +91,9 @@ def tokenize(text: str) -> tuple[set[int], dict[str, float]]:
     while body[pos:].strip():
         m = _WORD.match(body, pos)
         if m is None:
-            raise BlockError(f"cannot read {body[pos:].strip()[:20]!r}")
+            # The column, not the text: the file may be anything given by mistake.
+            col = pos + len(body[pos:]) - len(body[pos:].lstrip()) + 1
+            raise BlockError(f"column {col}: not a G-code word (a letter and a number)")
         pos = m.end()
         address, value = m.group(1), float(m.group(2))
         _check_word(address, address + m.group(2), value)

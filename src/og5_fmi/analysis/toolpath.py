@@ -7,6 +7,7 @@ A :class:`ToolPath` stands wherever a :class:`og5_fmi.analysis.trajectory.Trajec
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,9 +16,58 @@ from og5_fmi.analysis.trajectory import TaskSamples
 from og5_fmi.errors import ToolAxisError, TrajectoryError, check_finite, raise_first
 from og5_fmi.model.constraints import UNIT_TOL, axis_margins
 from og5_fmi.model.ops import NUMPY
-from og5_fmi.schema import check_file
+from og5_fmi.schema import MAX_MAGNITUDE, read_csv
 
-__all__ = ["ToolPath"]
+__all__ = ["MAX_PATH_DURATION", "MIN_SAMPLE_SPACING", "ToolPath"]
+
+_COLUMNS = ("t", "p_x", "p_y", "p_z", "v_x", "v_y", "v_z")
+_FORCE = ("f_tool_x", "f_tool_y", "f_tool_z")
+#: Longest tool path [s]: 1e6 s (11.6 days) is far beyond any NC program, while times up to
+#: it keep the splines' cubic terms (dt^3 ~ 1e18) far from float overflow.
+MAX_PATH_DURATION = 1e6
+#: Closest two samples of a tool path may be [s]: 1 ns is a thousandth of the finest
+#: co-simulation step anyone uses, and above it the splines' divided differences
+#: (value / spacing^3) stay finite for any position the machine can reach.
+MIN_SAMPLE_SPACING = 1e-9
+
+
+def _sample(k: int) -> str:
+    return f"t[{k}]"
+
+
+def _check_values(values: np.ndarray, names: tuple[str, ...], where: str,
+                  row: Callable[[int], str]) -> None:
+    """Every value (rows x columns ``names``) finite and within MAX_MAGNITUDE (with the
+    spacing below, the splines' coefficients stay finite); TrajectoryError naming the
+    column and ``row(k)`` otherwise."""
+    bad = ~np.isfinite(values) | (np.abs(values) > MAX_MAGNITUDE)
+    if np.any(bad):
+        k, j = (int(x[0]) for x in np.nonzero(bad))
+        raise TrajectoryError(f"{where}: {names[j]} at {row(k)} is {values[k, j]:.6g}, not a "
+                              f"finite number within +-{MAX_MAGNITUDE:g} (SI units)")
+
+
+def _check_times(t: np.ndarray, where: str, row: Callable[[int], str]) -> None:
+    """Sample times finite, strictly increasing, spaced at least MIN_SAMPLE_SPACING and
+    spanning at most MAX_PATH_DURATION; TrajectoryError naming ``row(k)`` otherwise."""
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise TrajectoryError(f"{where}: t at {row(int(bad[0]))} is not finite")
+    d = np.diff(t)
+    if np.any(d <= 0):
+        k = int(np.flatnonzero(d <= 0)[0]) + 1
+        raise TrajectoryError(f"{where}: t must increase strictly; t = {t[k]:.17g} s at "
+                              f"{row(k)} after t = {t[k - 1]:.17g} s")
+    if np.any(d < MIN_SAMPLE_SPACING):
+        k = int(np.flatnonzero(d < MIN_SAMPLE_SPACING)[0]) + 1
+        raise TrajectoryError(f"{where}: samples at {row(k - 1)} and {row(k)} are "
+                              f"{d[k - 1]:.3g} s apart, less than {MIN_SAMPLE_SPACING:g} s")
+    span = t[-1] - t[0]
+    if not span <= MAX_PATH_DURATION:
+        k = int(np.flatnonzero(t - t[0] > MAX_PATH_DURATION)[0])
+        raise TrajectoryError(f"{where}: t at {row(k)} is {t[k] - t[0]:.3g} s after the "
+                              f"first sample, beyond the longest tool path of "
+                              f"{MAX_PATH_DURATION:g} s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,12 +113,9 @@ class ToolPath:
                 raise TrajectoryError(f"tool path {self.name!r}: {key} has shape {arr.shape}, "
                                       f"expected ({n}, 3)")
             check_finite(f"tool path {self.name!r} {key}", arr, t)
-        check_finite(f"tool path {self.name!r} t", t)
-        d = np.diff(t)
-        if np.any(d <= 0):
-            k = int(np.flatnonzero(d <= 0)[0]) + 1
-            raise TrajectoryError(f"tool path {self.name!r}: t must increase strictly; "
-                                  f"t[{k}] = {t[k]} after t[{k - 1}] = {t[k - 1]}")
+            _check_values(arr, tuple(f"{key}_{c}" for c in "xyz"), f"tool path {self.name!r}",
+                          _sample)
+        _check_times(t, f"tool path {self.name!r}", _sample)
         norm = np.linalg.norm(v, axis=1)
         if np.any(norm < 1e-9):
             k = int(np.flatnonzero(norm < 1e-9)[0])
@@ -84,14 +131,22 @@ class ToolPath:
                 raise TrajectoryError(f"tool path {self.name!r}: f_tool has shape {f.shape}, "
                                       f"expected ({n}, 3)")
             check_finite(f"tool path {self.name!r} f_tool", f, t)
+            _check_values(f, _FORCE, f"tool path {self.name!r}", _sample)
             object.__setattr__(self, "f_tool", f)
         object.__setattr__(self, "t", t - t[0])
         object.__setattr__(self, "p", p)
         object.__setattr__(self, "v", v / norm[:, None])
         from scipy.interpolate import CubicSpline
 
-        object.__setattr__(self, "_sp", CubicSpline(self.t, p, axis=0))
-        object.__setattr__(self, "_sv", CubicSpline(self.t, self.v, axis=0))
+        for key, spline in (("p", CubicSpline(self.t, p, axis=0)),
+                            ("v", CubicSpline(self.t, self.v, axis=0))):
+            # Finite samples within the limits above give finite splines; kept as a guard
+            # so that a spline can never hand NaN to the dynamics.
+            bad = np.flatnonzero(~np.all(np.isfinite(spline.c), axis=(0, 2)))
+            if bad.size:
+                raise TrajectoryError(f"tool path {self.name!r}: the {key} spline overflows "
+                                      f"between t[{bad[0]}] and t[{bad[0] + 1}]")
+            object.__setattr__(self, f"_s{key}", spline)
 
     def csv_text(self) -> str:
         """The path as the CSV :meth:`from_csv` reads (``t, p_x .. v_z`` and, with a tool
@@ -108,42 +163,23 @@ class ToolPath:
     def from_csv(cls, path, name: str | None = None) -> ToolPath:
         """Read a CSV with a header naming columns ``t, p_x, p_y, p_z, v_x, v_y, v_z``
         and optionally ``f_tool_x, f_tool_y, f_tool_z`` [N] (all three or none; SI units;
-        other columns are ignored; a unit in brackets after a name is allowed)."""
-        import csv
-        path = check_file(path, "tool path file", TrajectoryError)
-        try:
-            with open(path, newline="") as fh:
-                rows = list(csv.reader(fh))
-        except UnicodeDecodeError as exc:
-            raise TrajectoryError(f"tool path {path} is not UTF-8 text") from exc
-        except (OSError, csv.Error) as exc:  # e.g. permission denied, a NUL byte
-            raise TrajectoryError(f"tool path {path} cannot be read: {exc}") from exc
-        if not rows:
-            raise TrajectoryError(f"tool path {path}: empty file")
-        header = [h.split("[")[0].strip() for h in rows[0]]
-        need = ("t", "p_x", "p_y", "p_z", "v_x", "v_y", "v_z")
-        missing = [c for c in need if c not in header]
-        if missing:
-            raise TrajectoryError(f"tool path {path}: missing columns {missing} "
-                                  f"(header: {rows[0]})")
-        force = ("f_tool_x", "f_tool_y", "f_tool_z")
-        given = [c for c in force if c in header]
+        other columns are ignored; a unit in brackets after a name is allowed; UTF-8 with
+        or without a byte-order mark). Errors name the file, line and column, never the
+        file's content; times are checked as in the constructor, naming the line."""
+        table = read_csv(path, "tool path file", _COLUMNS, TrajectoryError)
+        given = [c for c in _FORCE if c in table.names]
         if given and len(given) != 3:
-            raise TrajectoryError(f"tool path {path}: tool force needs all of {list(force)}, "
-                                  f"got {given}")
-        idx = [header.index(c) for c in need + (force if given else ())]
-        data = []
-        for line_no, row in enumerate(rows[1:], start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                data.append([float(row[i]) for i in idx])
-            except (ValueError, IndexError) as exc:
-                raise TrajectoryError(f"tool path {path}, line {line_no}: {exc}") from exc
-        arr = np.array(data)
-        if arr.ndim != 2:
-            raise TrajectoryError(f"tool path {path}: no data rows")
-        return cls(arr[:, 0], arr[:, 1:4], arr[:, 4:7], name or path.stem,
+            raise TrajectoryError(f"tool path {table.path}: tool force needs all of "
+                                  f"{', '.join(_FORCE)}, got {', '.join(given)}")
+        names = _COLUMNS + (_FORCE if given else ())
+        arr = table.floats(names, TrajectoryError)
+
+        def line(k: int) -> str:
+            return f"line {table.lines[k]}"
+
+        _check_values(arr, names, f"tool path {table.path}", line)
+        _check_times(arr[:, 0], f"tool path {table.path}", line)
+        return cls(arr[:, 0], arr[:, 1:4], arr[:, 4:7], name or table.path.stem,
                    arr[:, 7:10] if given else None)
 
     def tool_force_at(self, t) -> np.ndarray:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from og5_fmi.schema import check_file
 from og5_fmi.sweep.config import SweepError
 
 __all__ = ["PLAIN_SCHEDULER_WARNING", "dask_security"]
@@ -27,10 +28,8 @@ PLAIN_SCHEDULER_WARNING = (
 def _tls_file(value: str | os.PathLike | None, option: str) -> str | None:
     if value is None:
         return None
-    path = Path(value)
-    if not path.is_file():
-        raise SweepError(f"{option} {str(path)!r}: no such file")
-    return str(path)
+    # Missing, a folder, a device or pipe: each said as what it is (check_file).
+    return str(check_file(Path(value), option, SweepError))
 
 
 def dask_security(scheduler: str | None, ca_file: str | os.PathLike | None = None,

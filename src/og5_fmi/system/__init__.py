@@ -2,7 +2,8 @@
 
 :mod:`~og5_fmi.system.ssd` (a system as data, its ``SystemStructure.ssd`` and ``.ssv``
 parameter sets in the dialect fmpy.ssp, libcosim and ecos all accept),
-:mod:`~og5_fmi.system.package` (the ``.ssp`` zip), :mod:`~og5_fmi.system.masters` (running
+:mod:`~og5_fmi.system.package` (the ``.ssp`` zip), :mod:`~og5_fmi.system.ssp_input` (a
+package checked before a master gets it), :mod:`~og5_fmi.system.masters` (running
 a package in libcosim, ecos and fmpy.ssp, each master's quirks handled in
 :mod:`~og5_fmi.system.libcosim`, :mod:`~og5_fmi.system.ecos` and
 :mod:`~og5_fmi.system.fmpy_ssp`, results on one time grid, :mod:`~og5_fmi.system.runs`),
@@ -30,6 +31,7 @@ _API = {
     "read_experiment": "og5_fmi.system.package",
     "read_parameter_sets": "og5_fmi.system.package",
     "write_ssp": "og5_fmi.system.package",
+    "check_ssp": "og5_fmi.system.ssp_input",
     "MASTERS": "og5_fmi.system.masters",
     "MasterError": "og5_fmi.system.masters",
     "MasterRun": "og5_fmi.system.masters",

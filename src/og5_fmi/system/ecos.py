@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from og5_fmi.system.package import SSD_NAME, read_parameter_sets
-from og5_fmi.system.runs import MasterError, MasterRun, experiment, split_variable, step_count
+from og5_fmi.system.runs import MasterError, MasterRun, split_variable, step_count
+from og5_fmi.system.ssp_input import experiment
 
 __all__ = ["ecos_binary", "run_ecos"]
 
@@ -79,7 +80,7 @@ def run_ecos(ssp: str | Path, variables: Sequence[str], parameter_set: str | Non
         ecos cannot load the SSP, or an FMU returned fmi2Error (read from ecos' debug log:
         ecos itself carries on with the FMU's outputs frozen and exits 0).
     """
-    start, stop, h = experiment(ssp, stop_time, step)
+    start, stop, h = experiment(ssp, stop_time, step, "ecos")
     n = step_count(start, stop, h, "ecos")
     if n < 10:
         raise MasterError("ecos", f"{n} steps: ecos needs at least 10")

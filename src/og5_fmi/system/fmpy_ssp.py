@@ -17,7 +17,8 @@ import numpy as np
 
 from og5_fmi.fmi.instance import log_callbacks
 from og5_fmi.system.package import read_parameter_sets
-from og5_fmi.system.runs import MasterError, MasterRun, experiment, step_count
+from og5_fmi.system.runs import MasterError, MasterRun, step_count
+from og5_fmi.system.ssp_input import experiment
 
 __all__ = ["run_fmpy"]
 
@@ -111,12 +112,13 @@ def run_fmpy(ssp: str | Path, variables: Sequence[str], parameter_set: str | Non
     Raises
     ------
     MasterError
-        An FMU call failed (the FMU's message is on fmpy's log), or a variable is not a
-        connector.
+        The package is refused (:func:`~og5_fmi.system.ssp_input.check_ssp`), an FMU call
+        failed (the FMU's message is on fmpy's log), fmpy itself failed (its exception
+        named), or a variable is not a connector.
     """
     from fmpy.fmi1 import FMICallException
 
-    start, stop, h = experiment(ssp, stop_time, step)
+    start, stop, h = experiment(ssp, stop_time, step, "fmpy")
     n = step_count(start, stop, h, "fmpy")
     pset = _fmpy_parameter_set(ssp, parameter_set) if parameter_set is not None else None
     captured: dict = {}
@@ -129,6 +131,8 @@ def run_fmpy(ssp: str | Path, variables: Sequence[str], parameter_set: str | Non
     except FMICallException as exc:
         said = captured.get("log") or ["(no message)"]
         raise MasterError("fmpy", f"{exc}: {said[-1]}") from None
+    except Exception as exc:  # fmpy's own faults on a package it cannot run: one line
+        raise MasterError("fmpy", f"cannot run {ssp}: {type(exc).__name__}: {exc}") from None
     finally:
         for d in captured.get("dirs", []):
             shutil.rmtree(d, ignore_errors=True)

@@ -10,7 +10,6 @@ master's labelling).
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from og5_fmi.analysis.params import Machine
 from og5_fmi.cosim import CosimResult, run_cosim
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
+from og5_fmi.schema import read_csv
 
 __all__ = ["REFERENCE_NAME", "read_reference", "reference_run", "torque_agreement"]
 
@@ -60,14 +60,9 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
     Og5Error
         The file is missing or not such a CSV.
     """
-    try:
-        with open(path, newline="") as fh:
-            rows = list(csv.reader(fh))
-        names = [c.split(" [")[0] for c in rows[0]]
-        data = np.array(rows[1:], dtype=float)
-    except (OSError, IndexError, ValueError) as exc:
-        raise Og5Error(f"{path}: not a reference time series ({exc})") from None
-    return {n: data[:, j] for j, n in enumerate(names)}
+    table = read_csv(path, "reference time series", ("t",), Og5Error)
+    data = table.floats(table.names, Og5Error)
+    return {n: data[:, j] for j, n in enumerate(table.names)}
 
 
 def torque_agreement(series: Mapping[str, np.ndarray], t: np.ndarray,

@@ -10,17 +10,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from og5_fmi.errors import Og5Error
-from og5_fmi.system.package import read_experiment
 
-__all__ = ["MasterError", "MasterRun", "experiment", "split_variable", "step_count",
-           "steps_until"]
+__all__ = ["MasterError", "MasterRun", "split_variable", "step_count", "steps_until"]
 
 
 class MasterError(Og5Error):
     """A master could not load or run an SSP (``master``; ``time`` of the failure if known)."""
 
     def __init__(self, master: str, message: str, time: float | None = None):
-        super().__init__(f"{master}: {message}")
+        # one line whatever the master said (libcosim's messages end in a newline)
+        super().__init__(f"{master}: " + "; ".join(s.strip() for s in message.splitlines()
+                                                    if s.strip()))
         self.master, self.time = master, time
 
 
@@ -74,12 +74,3 @@ def split_variable(variable: str, master: str) -> tuple[str, str]:
     if not var:
         raise MasterError(master, f"variable {variable!r} is not 'component.variable'")
     return comp, var
-
-
-def experiment(ssp, stop_time: float | None, step: float | None) -> tuple[float, float, float]:
-    """(start, stop, step) [s]: the given ones, else the SSD's DefaultExperiment and step."""
-    start, stop, base = read_experiment(ssp)
-    return start, (stop if stop_time is None else float(stop_time)), \
-        (base if step is None else float(step))
-
-
