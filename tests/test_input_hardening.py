@@ -348,3 +348,17 @@ def test_the_good_package_still_runs_in_every_master(good_ssp, fmus):
             continue
         run = run_master(master, good_ssp, ["mechanism.F_1"], "long")
         assert run.t.shape == (50,) and np.all(np.isfinite(run["mechanism.F_1"]))
+
+
+@pytest.mark.parametrize("fault", [KeyError("ghost"), UnboundLocalError("x"),
+                                   ZeroDivisionError("float division by zero")])
+def test_fmpy_faults_of_its_own_are_one_master_error(good_ssp, monkeypatch, fault):
+    """Whatever fmpy.ssp raises inside its run comes out as one MasterError naming it."""
+    import fmpy.ssp.simulation as sim
+
+    def broken(*a, **k):
+        raise fault
+
+    monkeypatch.setattr(sim, "do_step", broken)
+    with pytest.raises(MasterError, match=f"^fmpy: cannot run .*{type(fault).__name__}"):
+        run_master("fmpy", good_ssp, ["mechanism.F_1"])
