@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from og5_fmi.analysis.params import load_machine
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, Trajectory, paper_case
 from og5_fmi.cosim import CHANNELS, CosimError, CosimResult, run_cosim, run_monolithic
 from og5_fmi.model.names import JOINTS
@@ -182,3 +183,18 @@ def test_fmu_error_in_the_python_loop_too(fmu, machine):
     with pytest.raises(CosimError) as e2:
         run_cosim(tr, m, fmu_path=fmu, compiled=True)
     assert e1.value.time == e2.value.time and len(e1.value.partial.t) == len(e2.value.partial.t)
+
+
+def test_the_default_mechanism_is_the_native_fmu(monkeypatch, tmp_path, capsys, fmus):
+    """Without ``fmu_path`` the loop runs on the generated C FMU; where no compiler can
+    build it (and none is built), on the pythonfmu export, saying so in one line."""
+    from og5_fmi.fmi import build
+
+    monkeypatch.setattr(build, "default_fmu", lambda name, builders=None: fmus[name])
+    assert build.default_mechanism_fmu() == fmus["Og5InverseDynamicsNative"]
+    run = run_cosim(paper_case("traj1-phi90", law=SMOOTH), load_machine())
+    assert run.fmu == "Og5InverseDynamicsNative.fmu"
+    monkeypatch.setenv("CC", "no-such-cc-og5")
+    monkeypatch.setattr(build, "fmu_dir", lambda: tmp_path)
+    assert build.default_mechanism_fmu() == fmus["Og5InverseDynamics"]
+    assert capsys.readouterr().err.count("no C compiler 'no-such-cc-og5'") == 1

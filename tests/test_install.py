@@ -181,11 +181,12 @@ def test_installed_build_fmu(built):
 
 
 def test_installed_study_builds_its_fmu_on_first_use(installed):
-    """``og5 study`` with no FMU at hand: it builds Og5InverseDynamics into the user cache."""
+    """``og5 study`` with no FMU at hand: it builds its default mechanism, the native
+    Og5InverseDynamicsNative, into the user cache."""
     stdout, stderr = installed["study"].communicate(timeout=600)
     assert installed["study"].returncode == 0, stdout + stderr
     cache = installed["tmp"] / "cache" / "og5-fmi" / "fmus"
-    assert f"og5: building Og5InverseDynamics.fmu into {cache} (first use)" in stderr
+    assert f"og5: building Og5InverseDynamicsNative.fmu into {cache} (first use)" in stderr
     summary = json.loads((installed["tmp"] / "study" / "summary.json").read_text())
     venv = installed["tmp"] / "venv"
     assert summary["schema"] == "og5-fmi/summary/4"
@@ -193,7 +194,7 @@ def test_installed_study_builds_its_fmu_on_first_use(installed):
     assert Path(summary["machine_file"]).is_relative_to(venv)
     assert Path(summary["catalog_file"]).is_relative_to(venv)
     assert sorted(summary["axes"]) == sorted(JOINTS)
-    assert (cache / "Og5InverseDynamics.fmu").is_file()
+    assert (cache / "Og5InverseDynamicsNative.fmu").is_file()
 
 
 def readme_example() -> str:

@@ -392,7 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                   "cases and motors; see examples/study.toml)")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     p.add_argument("--fmu", default=None, help="mechanism FMU (default: "
-                                               "Og5InverseDynamics.fmu in the build-fmu "
+                                               "Og5InverseDynamicsNative.fmu in the build-fmu "
                                                "folder, built on first use)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--samples", type=_draw_count, default=None,

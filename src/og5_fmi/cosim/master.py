@@ -78,7 +78,7 @@ from og5_fmi.cosim.steppers import FmuStepper, Stepper, make_stepper
 from og5_fmi.drive.axis import default_motors, make_drives
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
-from og5_fmi.fmi.build import default_fmu
+from og5_fmi.fmi.build import default_fmu, default_mechanism_fmu
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
 from og5_fmi.model.names import JOINTS
 
@@ -151,8 +151,9 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
     dt : float
         Communication step [s].
     fmu_path : path, optional
-        Mechanism FMU (default ``models/Og5InverseDynamics.fmu``; any FMU with the same
-        contract, e.g. the native one).
+        Mechanism FMU (default :func:`~og5_fmi.fmi.build.default_mechanism_fmu`: the native
+        ``Og5InverseDynamicsNative``; any FMU with the same contract, e.g. the pythonfmu
+        export ``Og5InverseDynamics``).
     source : {"python", "fmu"}
         Reference from the og5_fmi trajectory object or from the ``Og5Trajectory`` FMU
         (only for :class:`~og5_fmi.analysis.trajectory.Trajectory`).
@@ -205,7 +206,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
     motors = tuple(motors) if motors is not None else default_motors(cat)
     if len(motors) != 5:
         raise Og5Error(f"need 5 motors (q order), got {len(motors)}")
-    fmu_path = Path(fmu_path) if fmu_path else default_fmu("Og5InverseDynamics")
+    fmu_path = Path(fmu_path) if fmu_path else default_mechanism_fmu()
     L = machine.geometry.L
     times = trajectory.times(dt=dt)  # the grid study.prepare checks
     n = times.shape[0]

@@ -27,6 +27,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import shutil
 import sys
 import tempfile
@@ -48,7 +49,8 @@ from og5_fmi.version import __version__
 
 __all__ = ["FMI3_NAMES", "FMU_NAMES", "Builder", "build_fmus", "build_inverse_dynamics",
            "build_joint", "build_native", "build_trajectory", "build_trajectory_native",
-           "default_fmu", "fmu_platforms", "fmu_version", "trajectory_defaults"]
+           "DEFAULT_MECHANISM", "default_fmu", "default_mechanism_fmu", "fmu_platforms",
+           "fmu_version", "trajectory_defaults"]
 
 #: Names of the FMUs (``Og5Drive`` built by a builder passed in, see the module docstring).
 FMU_NAMES = ("Og5InverseDynamics", "Og5Trajectory", "Og5InverseDynamicsNative",
@@ -266,6 +268,23 @@ def default_fmu(name: str, builders: Mapping[str, Builder] | None = None) -> Pat
         print(f"og5: building {path.name} into {path.parent} ({why})", file=sys.stderr)
         known[name](path.parent, None)
     return path
+
+
+#: The mechanism FMU the closed loops use when none is given: the generated C (no Python in
+#: the FMU; the pythonfmu export ``Og5InverseDynamics`` gives the same outputs, tested to
+#: 1e-12, and stays built and tested as the pure-Python export).
+DEFAULT_MECHANISM = "Og5InverseDynamicsNative"
+
+
+def default_mechanism_fmu() -> Path:
+    """:data:`DEFAULT_MECHANISM` from :func:`default_fmu`; where no C compiler can build it
+    (``$CC`` or gcc missing), the pythonfmu export, with one line on stderr saying so."""
+    cc = os.environ.get("CC", "gcc")
+    if shutil.which(cc) is None and not (fmu_dir() / f"{DEFAULT_MECHANISM}.fmu").exists():
+        print(f"og5: no C compiler {cc!r}: the closed loops use the pythonfmu mechanism "
+              "Og5InverseDynamics.fmu", file=sys.stderr)
+        return default_fmu("Og5InverseDynamics")
+    return default_fmu(DEFAULT_MECHANISM)
 
 
 #: The pythonfmu FMUs' adapter scripts (fmu_src/).

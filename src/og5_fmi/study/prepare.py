@@ -16,7 +16,7 @@ from og5_fmi.analysis.catalog import Catalog, Motor, load_catalog
 from og5_fmi.analysis.dynamics import check_task_samples
 from og5_fmi.analysis.params import Machine, load_machine
 from og5_fmi.errors import Og5Error, ParameterError
-from og5_fmi.fmi.build import default_fmu
+from og5_fmi.fmi.build import default_mechanism_fmu
 from og5_fmi.schema import MAX_COSIM_STEPS, check_limit
 from og5_fmi.sizing.loads import load_loads, preload_drag_torque, study_friction
 from og5_fmi.sizing.mechanics import screw_speed_limit
@@ -160,8 +160,8 @@ def prepare(config: StudyConfig, fmu: str | Path | None = None) -> Prepared:
     config : StudyConfig
         The study; relative file names are resolved against ``config.base_dir``.
     fmu : path, optional
-        Mechanism FMU (default: ``Og5InverseDynamics`` from
-        :func:`og5_fmi.fmi.build.default_fmu`, built on first use).
+        Mechanism FMU (default: the native ``Og5InverseDynamicsNative``,
+        :func:`og5_fmi.fmi.build.default_mechanism_fmu`, built on first use).
 
     Raises
     ------
@@ -184,7 +184,7 @@ def prepare(config: StudyConfig, fmu: str | Path | None = None) -> Prepared:
     motors = _motors(config, catalog)
     trajectories = _trajectories(config, machine, base,
                                  prismatic_speed_limit(motors[0], catalog))
-    fmu = Path(fmu) if fmu else default_fmu("Og5InverseDynamics")
+    fmu = Path(fmu) if fmu else default_mechanism_fmu()
     if not fmu.exists():
         raise StudyConfigError(f"FMU not found: {fmu} (run `python build_fmu.py` or "
                                "`make fmus`)")

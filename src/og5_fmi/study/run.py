@@ -176,7 +176,7 @@ def run_study(config: StudyConfig | None = None, progress: bool = True,
     progress : bool
         Show a progress bar (tqdm, on stderr).
     fmu : path, optional
-        Mechanism FMU (default ``models/Og5InverseDynamics.fmu``).
+        Mechanism FMU (default the native ``Og5InverseDynamicsNative``).
     hook : callable, optional
         Called with the name of each finished stage (tests use it to interrupt a run).
 
