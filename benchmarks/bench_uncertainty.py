@@ -26,7 +26,7 @@ from common import machine_line, median_time  # noqa: E402
 
 from og5_fmi.analysis.sampling import scale_draws, unit_draws  # noqa: E402
 from og5_fmi.analysis.tolerance import machine_doc  # noqa: E402
-from og5_fmi.cosim import LoopSpec, run_cosim  # noqa: E402
+from og5_fmi.cosim import ClosedLoop, run_cosim  # noqa: E402
 from og5_fmi.fmi.build import default_fmu  # noqa: E402
 from og5_fmi.study import prepare_draws, run_draws  # noqa: E402
 from og5_fmi.study.uncertainty import _loops, drawn_set, uncertain_values  # noqa: E402
@@ -52,9 +52,10 @@ def run_cosim_per_draw(prep, inputs, mset, space, rows) -> None:
     for r in rows:
         d = drawn_set(prep, mset, inputs, space, r, doc)
         for case, tr in d.prep.trajectories.items():
-            run_cosim(**LoopSpec(tr, d.prep.machine, d.motors, dt=d.prep.config.dt,
-                                 fmu_path=fmu, catalog=d.prep.catalog, screw=d.screws,
-                                 f_tool=d.prep.f_tool.get(case, (0.0,) * 3)).kwargs())
+            run_cosim(**ClosedLoop(tr, d.prep.machine, d.motors, dt=d.prep.config.dt,
+                                   catalog=d.prep.catalog, screw=d.screws,
+                                   f_tool=d.prep.f_tool.get(case, (0.0,) * 3)).cosim_kwargs(),
+                      fmu_path=fmu)
 
 
 def main() -> None:

@@ -142,9 +142,13 @@ def test_batch_run_from_cosim_kwargs(machine):
     assert run.cosim_kwargs()["f_tool"] == (1.0, 0.0, 0.0)
     assert BatchRun.from_cosim_kwargs(**run.cosim_kwargs()) == run
     with pytest.raises(Og5Error, match="source='python'"):
-        BatchRun.from_cosim_kwargs(tr, machine, source="fmu")
+        batch_run_from_cosim_kwargs(tr, machine, source="fmu")
     with pytest.raises(Og5Error, match="drives='model'"):
-        BatchRun.from_cosim_kwargs(tr, machine, drives="fmu")
+        batch_run_from_cosim_kwargs(tr, machine, drives="fmu")
+    with pytest.raises(Og5Error, match="no FMU in its loop"):
+        batch_run_from_cosim_kwargs(tr, machine, drive_fmu="d.fmu")
+    # the loop itself is engine-independent: the FMU options are left out of it
+    assert BatchRun.from_cosim_kwargs(tr, machine, source="fmu", **kw) == run
     with pytest.raises(Og5Error, match="unknown run_cosim argument 'speed'"):
         BatchRun.from_cosim_kwargs(tr, machine, speed=2)
     with pytest.raises(Og5Error, match="coupling"):

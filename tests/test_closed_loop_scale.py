@@ -16,7 +16,16 @@ import pytest
 from og5_fmi.analysis.catalog import equip, load_catalog
 from og5_fmi.analysis.trajectory import MotionLaw, paper_case
 from og5_fmi.cli import main
-from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs, run_cosim
+from og5_fmi.cosim import (
+    ClosedLoop,
+    CosimError,
+    CosimResult,
+    FmuOptions,
+    run_cosim,
+    run_loop,
+    run_loops,
+)
+from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
 from og5_fmi.sizing import SizingMargins, load_mechanics, loop_figures, rms
 from og5_fmi.sizing.amplifier import load_drives
@@ -53,34 +62,47 @@ def _short(machine, radius=0.05):
 # ------------------------------------------------------------------ the seam
 
 
-def test_closed_loop_runs_equal_run_cosim_and_a_failing_run_does_not_stop_the_others(
+def test_run_loops_equal_run_cosim_and_a_failing_run_does_not_stop_the_others(
         machine, catalog, fmus):
     tr = _short(machine, radius=0.1)
-    fmu = fmus["Og5InverseDynamics"]
+    fmu = FmuOptions(fmus["Og5InverseDynamics"])
     small = (catalog["NX310 EAF"],) * 3 + (catalog["FFA 20-80"],) * 2
     big = (catalog["NX620 EAF"],) * 3 + (catalog["FFA 25-80"],) * 2
-    specs = [LoopSpec(tr, machine, small, fmu_path=fmu, catalog=catalog),
-             LoopSpec(tr, machine, big, fmu_path=fmu, catalog=catalog,
-                      divergence_limit=1e-12),  # cannot follow to 1e-12: fails at once
-             LoopSpec(tr, machine, big, fmu_path=fmu, catalog=catalog)]
-    a, bad, c = closed_loop_runs(specs)
+    specs = [ClosedLoop(tr, machine, small, catalog=catalog),
+             ClosedLoop(tr, machine, big, catalog=catalog,
+                        divergence_limit=1e-12),  # cannot follow to 1e-12: fails at once
+             ClosedLoop(tr, machine, big, catalog=catalog)]
+    a, bad, c = run_loops(specs, fmu=fmu)
     assert isinstance(a, CosimResult) and isinstance(c, CosimResult)
     assert isinstance(bad, CosimError) and bad.variable in JOINTS and bad.fmu == "master"
     assert len(bad.partial.t) < len(a.t)
     for r, spec in ((a, specs[0]), (c, specs[2])):
-        ref = run_cosim(**spec.kwargs())
+        ref = run_cosim(**spec.cosim_kwargs(), fmu_path=fmu.fmu_path)
         for name in r.data.dtype.names:
             np.testing.assert_allclose(r.data[name], ref.data[name], rtol=0, atol=1e-9)
         assert r.motors == tuple(m.name for m in spec.motors)
     assert a.fmu == "batch (generated model)"  # the seam runs the batch engine (gcc here)
-    # the fallback without a compiler: run_cosim run by run, the same numbers and errors
-    a2, bad2, c2 = closed_loop_runs(specs, engine="run_cosim")
+    # the fallback without a compiler: the FMU engine run by run, the same numbers and errors
+    a2, bad2, c2 = run_loops(specs, "fmu", fmu=fmu)
     assert a2.fmu != a.fmu and isinstance(bad2, CosimError) and str(bad2) == str(bad)
     for r, r2 in ((a, a2), (c, c2)):
         for name in r.data.dtype.names:
             np.testing.assert_allclose(r.data[name], r2.data[name], rtol=0, atol=1e-9)
-    with pytest.raises(ValueError, match="engine"):
-        closed_loop_runs(specs, engine="fast")
+    with pytest.raises(Og5Error, match="engine must be one of 'auto', 'fmu', 'batch'"):
+        run_loops(specs, engine="fast")
+    with pytest.raises(Og5Error, match="source='python'"):
+        run_loops(specs, "batch", fmu=FmuOptions(source="fmu"))
+    # one loop on each engine: the batch and FMU engines to 1e-9, the monolithic reference
+    # (an exact ODE, no coupling lag) within the co-simulation's known 0.5 % of peak torque
+    one = {e: run_loop(specs[0], e, fmu=fmu) for e in ("fmu", "batch", "monolithic")}
+    for i in range(5):
+        peak = np.abs(one["fmu"].axis(i, "motor_torque")).max()
+        for e, tol in (("batch", 1e-9), ("monolithic", 5e-3)):
+            diff = one[e].axis(i, "motor_torque") - one["fmu"].axis(i, "motor_torque")
+            assert np.abs(diff).max() <= tol * peak, (e, i)
+    with pytest.raises(CosimError, match="diverged") as info:
+        run_loop(specs[1], "batch")
+    assert str(info.value) == str(bad)
 
 
 # ------------------------------------------------------------------ item 2: the study
@@ -197,18 +219,18 @@ def test_a_candidate_that_cannot_follow_on_one_axis_keeps_its_other_axes(study, 
     rho_1 and rho_3 still get NX310's own closed loop; the failure is on rho_2 alone."""
     from og5_fmi.study import candidates
 
-    real = candidates.closed_loop_runs
+    real = candidates.run_loops
     seen = []
 
-    def fake(specs):
-        out = real(specs)
+    def fake(specs, **kw):
+        out = real(specs, **kw)
         for k, s in enumerate(specs):
             seen.append(tuple(m.name for m in s.motors))
             if s.motors[1].name == "NX310 EAF":
                 out[k] = CosimError("rho_2 diverged (test)", 0.1, "master", "rho_2", None)
         return out
 
-    monkeypatch.setattr(candidates, "closed_loop_runs", fake)
+    monkeypatch.setattr(candidates, "run_loops", fake)
     prep = replace(prepare(_study_config(), fmus["Og5InverseDynamics"]), motors=study.motors)
     drives = {d.name: d for d in load_drives()}
     ctx = candidate_context(prep, study.cosim, tuple(drives.values()),

@@ -19,7 +19,7 @@ from og5_fmi.analysis.sampling import (
     unit_draws,
 )
 from og5_fmi.analysis.tolerance import Band, machine_doc
-from og5_fmi.cosim import LoopSpec, run_cosim
+from og5_fmi.cosim import ClosedLoop, run_cosim
 from og5_fmi.model.names import JOINTS
 from og5_fmi.sizing.amplifier import overload_integral
 from og5_fmi.study import config_from_dict, run_study
@@ -244,10 +244,9 @@ def test_the_draws_loops_are_run_cosim_of_the_drawn_system(setup):
     doc = machine_doc(prep.machine)
     sets = [drawn_set(prep, mset, inputs, space, row, doc) for row in rows[:2]]
     for d, runs in zip(sets, _loops(sets), strict=True):
-        spec = LoopSpec(d.prep.trajectories["arc"], d.prep.machine, d.motors,
-                        dt=d.prep.config.dt, fmu_path=d.prep.fmu, catalog=d.prep.catalog,
-                        screw=d.screws)
-        ref = run_cosim(**spec.kwargs())
+        spec = ClosedLoop(d.prep.trajectories["arc"], d.prep.machine, d.motors,
+                          dt=d.prep.config.dt, catalog=d.prep.catalog, screw=d.screws)
+        ref = run_cosim(**spec.cosim_kwargs(), fmu_path=d.prep.fmu)
         for i in range(5):
             a, b = runs["arc"].axis(i, "motor_torque"), ref.axis(i, "motor_torque")
             assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(b).max())

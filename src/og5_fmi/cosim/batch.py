@@ -24,7 +24,7 @@ import os
 from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -36,133 +36,76 @@ from og5_fmi.codegen.batch import (
     batch_library,
 )
 from og5_fmi.cosim.compiled import RunStruct, fill_run
-from og5_fmi.cosim.master import Coupling, _check_arguments, _diverged, _variable_in
-from og5_fmi.cosim.result import CosimError, CosimResult, column_names
+from og5_fmi.cosim.result import (
+    CosimError,
+    CosimResult,
+    column_names,
+    divergence_error,
+    variable_in,
+)
 from og5_fmi.cosim.sources import joint_reference, reference_arrays, task_row, tool_rows
+from og5_fmi.cosim.spec import ClosedLoop, FmuOptions
 from og5_fmi.drive.axis import default_motors, make_drives
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.model.dynamics import OUTPUT_NAMES, PARAM_NAMES
 
-__all__ = ["MODEL", "BatchRun", "batch_run_from_cosim_kwargs", "run_batch"]
+__all__ = ["MODEL", "BatchRun", "batch_run_from_cosim_kwargs", "check_batch_options",
+           "run_batch"]
 
 #: The mechanism model the batch engine evaluates (named in its errors, as the FMU is).
 MODEL = "Og5InverseDynamics"
 
 _Q_IDX = [OUTPUT_NAMES.index(n) for n in ("F_1", "F_2", "F_3", "T_1", "T_2")]
 _M_IDX = [OUTPUT_NAMES.index(f"M_{i}{i}") for i in range(1, 6)]
-#: run_cosim arguments the batch engine accepts without using them (the mechanism FMU is
-#: the generated model it wraps, the loop is always compiled, progress is per run here).
-_IGNORED = ("fmu_path", "compiled", "progress")
 
 
-@dataclass(frozen=True)
-class BatchRun:
-    """One closed-loop run of the batch engine: what one :func:`run_cosim` call needs.
+#: The batch engine's name for a :class:`~og5_fmi.cosim.spec.ClosedLoop` (one system and
+#: case; its ``cosim_kwargs()`` are the :func:`~og5_fmi.cosim.run_cosim` call it equals).
+BatchRun = ClosedLoop
 
-    The fields are ``run_cosim``'s arguments of the same names (see there); the mechanism
-    is the generated model (the FMUs' own), the reference comes from the trajectory object
-    (``source="python"``) and the drives are the in-process model (``drives="model"``).
 
-    Attributes
-    ----------
-    trajectory : Trajectory or ToolPath
-        Reference motion (``duration`` and ``sample(t=...)``).
-    machine : Machine
-        Mechanism parameters, placement included.
-    motors : 5 Motor, optional
-        Motor per joint (q order); None: :func:`~og5_fmi.drive.axis.default_motors`.
-    dt : float
-        Communication step [s].
-    coupling : {"lumped", "naive"}
-    catalog : Catalog, optional
-        For the default motors and ball screw (loaded once per :func:`run_batch` if None).
-    tunings : 5 Tuning or None, optional
-        Controller gains per axis (None: the default rule).
-    screw : BallScrew or Transmission, optional
-        Transmission of the prismatic axes (default: the catalogue's ball screw).
-    divergence_limit : float
-        |tracking error| that ends the run as diverged [m | rad].
-    f_tool : 3 float or array (n, 3)
-        Tool-tip force [N]: constant, or one row per communication point (as
-        :func:`~og5_fmi.cosim.master.run_cosim`).
-    corrector : bool
-        Predictor-corrector coupling.
+def batch_run_from_cosim_kwargs(trajectory, machine: Machine, **kwargs) -> ClosedLoop:
+    """The loop of ``run_cosim(trajectory, machine, **kwargs)`` for the batch engine:
+    :meth:`ClosedLoop.from_cosim_kwargs`, refusing FMU options the batch engine cannot
+    honour (``fmu_path``, ``compiled`` and ``progress`` are accepted and not used: the
+    mechanism is the generated model the FMU wraps).
+
+    Raises
+    ------
+    Og5Error
+        A trajectory or drive FMU asked for, or an unknown argument.
     """
-
-    trajectory: object
-    machine: Machine
-    motors: tuple[Motor, ...] | None = None
-    dt: float = 1e-3
-    coupling: str = "lumped"
-    catalog: Catalog | None = field(default=None, compare=False, repr=False)
-    tunings: tuple | None = None
-    screw: object = None
-    divergence_limit: float = 0.05
-    f_tool: object = (0.0, 0.0, 0.0)
-    corrector: bool = True
-
-    def __post_init__(self) -> None:
-        _check_arguments(self.coupling, self.dt, "python", self.corrector)
-        if self.motors is not None:
-            object.__setattr__(self, "motors", tuple(self.motors))
-            if len(self.motors) != 5:
-                raise Og5Error(f"need 5 motors (q order), got {len(self.motors)}")
-        if self.tunings is not None:
-            object.__setattr__(self, "tunings", tuple(self.tunings))
-        a = np.asarray(self.f_tool, dtype=float)
-        object.__setattr__(self, "f_tool", tuple(float(x) for x in a) if a.shape == (3,)
-                           else np.ascontiguousarray(a))  # a profile: checked at the run
-
-    def cosim_kwargs(self) -> dict:
-        """The keyword arguments of the :func:`run_cosim` call this run equals."""
-        return {"trajectory": self.trajectory, "machine": self.machine, "motors": self.motors,
-                "dt": self.dt, "coupling": self.coupling, "catalog": self.catalog,
-                "tunings": self.tunings, "screw": self.screw,
-                "divergence_limit": self.divergence_limit, "f_tool": self.f_tool,
-                "corrector": self.corrector}
-
-    @classmethod
-    def from_cosim_kwargs(cls, trajectory, machine: Machine, **kwargs) -> BatchRun:
-        """The run of ``run_cosim(trajectory, machine, **kwargs)``.
-
-        ``fmu_path``, ``compiled`` and ``progress`` are accepted and not used; the other
-        ``run_cosim`` options must keep their defaults (``source="python"``,
-        ``drives="model"``): the batch engine has no FMU in its loop.
-
-        Raises
-        ------
-        Og5Error
-            An option the batch engine cannot honour, or an unknown argument.
-        """
-        for name in _IGNORED:
-            kwargs.pop(name, None)
-        if kwargs.pop("source", "python") != "python":
-            raise Og5Error("the batch engine takes the reference from the trajectory object "
-                           "(source='python'), not from the trajectory FMU")
-        if kwargs.pop("drives", "model") != "model":
-            raise Og5Error("the batch engine steps the drive model (drives='model'), not "
-                           "drive FMUs")
-        for name in ("trajectory_fmu", "drive_fmu"):
-            if kwargs.pop(name, None) is not None:
-                raise Og5Error(f"the batch engine has no FMU in its loop ({name} given)")
-        unknown = set(kwargs) - {f for f in cls.__dataclass_fields__}
-        if unknown:
-            raise Og5Error(f"unknown run_cosim argument {sorted(unknown)[0]!r}")
-        return cls(trajectory, machine, **kwargs)
+    fmu = {k: kwargs[k] for k in ("source", "trajectory_fmu", "drives", "drive_fmu")
+           if k in kwargs}
+    check_batch_options(FmuOptions(**fmu))
+    return ClosedLoop.from_cosim_kwargs(trajectory, machine, **kwargs)
 
 
-def batch_run_from_cosim_kwargs(trajectory, machine: Machine, **kwargs) -> BatchRun:
-    """:meth:`BatchRun.from_cosim_kwargs`: the run of ``run_cosim(trajectory, machine,
-    **kwargs)``."""
-    return BatchRun.from_cosim_kwargs(trajectory, machine, **kwargs)
+def check_batch_options(options: FmuOptions) -> None:
+    """Refuse FMU options the batch engine would not honour (it has no FMU in its loop).
+
+    Raises
+    ------
+    Og5Error
+        Naming the option.
+    """
+    if options.source != "python":
+        raise Og5Error("the batch engine takes the reference from the trajectory object "
+                       "(source='python'), not from the trajectory FMU")
+    if options.drives != "model":
+        raise Og5Error("the batch engine steps the drive model (drives='model'), not "
+                       "drive FMUs")
+    for name in ("trajectory_fmu", "drive_fmu"):
+        if getattr(options, name) is not None:
+            raise Og5Error(f"the batch engine has no FMU in its loop ({name} given)")
 
 
 @dataclass
 class _Prepared:
     """A run ready for the C loop: its struct slot's values and its buffers."""
 
-    run: BatchRun
+    run: ClosedLoop
     motors: tuple[Motor, ...]
     lumped: tuple[float, ...]
     refs: np.ndarray  # (n, 15)
@@ -196,11 +139,11 @@ def _evaluate(lib, u: Sequence[float], prm: Sequence[float]) -> list[float]:
     return cy[:]
 
 
-def _refused(run: BatchRun, t: float, u, check: dict, rows: np.ndarray) -> CosimError:
+def _refused(run: ClosedLoop, t: float, u, check: dict, rows: np.ndarray) -> CosimError:
     """The error of a run whose mechanism inputs at ``t`` are refused."""
     msg = contract.input_problem(list(u), check) or "inputs outside the model's checks"
     return CosimError(f"{MODEL} failed at t = {t:.6g} s (inputs refused): t = {t:.9g} s: "
-                      f"{msg}", t, MODEL, _variable_in(msg), _result(rows))
+                      f"{msg}", t, MODEL, variable_in(msg), _result(rows))
 
 
 def _result(rows: np.ndarray) -> CosimResult:
@@ -213,7 +156,7 @@ def _structured(rows: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(rows).view(dtype).reshape(-1)
 
 
-def _prepare(run: BatchRun, lib, cat: Catalog, machines: dict) -> _Prepared | CosimError:
+def _prepare(run: ClosedLoop, lib, cat: Catalog, machines: dict) -> _Prepared | CosimError:
     """run_cosim's set-up of ``run`` (start at rest on the reference, M_ii lumped, drives
     tuned), or the error it meets there; ``machines`` caches :func:`_parameters` by
     machine (the runs of a sweep share one) and the sampled reference by trajectory, step
@@ -224,7 +167,7 @@ def _prepare(run: BatchRun, lib, cat: Catalog, machines: dict) -> _Prepared | Co
     prm, geo, check, problem = machines[id(machine)][1]
     if problem:
         return CosimError(f"{MODEL}: invalid parameters: {problem}", 0.0, MODEL,
-                          _variable_in(problem), _result(np.zeros((0, 51))))
+                          variable_in(problem), _result(np.zeros((0, 51))))
     L = machine.geometry.L
     n = int(math.floor(run.trajectory.duration / dt + 1e-9)) + 1
     key = ("reference", id(run.trajectory), n, dt, machine.geometry)
@@ -264,18 +207,15 @@ def _outcome(p: _Prepared, slot: RunStruct) -> CosimResult | CosimError:
     """The result (or error) of a run the C loop has stepped."""
     run, k = p.run, int(slot.k_done)
     if slot.status == STATUS_DIVERGED:
-        cp = Coupling(run.dt, p.lumped, run.corrector, run.divergence_limit, p.tool,
-                      run.coupling, p.tools)
-        err = _diverged(k * run.dt, int(slot.axis), float(slot.err), cp, p.out[:k])
-        err.partial = _result(p.out[:k])
-        return err
+        return divergence_error(k * run.dt, int(slot.axis), float(slot.err),
+                                run.divergence_limit, run.coupling, _result(p.out[:k]))
     if slot.status == STATUS_INPUTS:
         return _refused(run, k * run.dt, slot.bad[:], p.check, p.out[:k])
     return CosimResult(_structured(p.out), tuple(m.name for m in p.motors), run.dt,
                        run.coupling, p.lumped, float(slot.wall), "batch (generated model)")
 
 
-def run_batch(runs: Sequence[BatchRun], *, dt: float | None = None,
+def run_batch(runs: Sequence[ClosedLoop], *, dt: float | None = None,
               progress: Callable[[int, int], None] | None = None,
               threads: int | None = None, chunk: int = 8) -> list[CosimResult | CosimError]:
     """Run every closed loop of ``runs``; each result equals :func:`run_cosim` of the same
@@ -283,7 +223,7 @@ def run_batch(runs: Sequence[BatchRun], *, dt: float | None = None,
 
     Parameters
     ----------
-    runs : sequence of BatchRun
+    runs : sequence of ClosedLoop
     dt : float, optional
         Communication step [s] for every run (None: each run's own ``dt``).
     progress : callable, optional
@@ -362,7 +302,7 @@ class _Inline:
         return fut
 
 
-def _submit(pool, lib, group: Sequence[BatchRun], cat: Catalog, machines: dict):
+def _submit(pool, lib, group: Sequence[ClosedLoop], cat: Catalog, machines: dict):
     """Set up ``group`` and hand its loops to ``pool``: (future, prepared, structs)."""
     prepared = [_prepare(r, lib, cat, machines) for r in group]
     ok = [p for p in prepared if not isinstance(p, CosimError)]

@@ -51,8 +51,6 @@ the results up to then attached.
 
 from __future__ import annotations
 
-import math
-import re
 import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -65,7 +63,15 @@ from og5_fmi.analysis.params import Machine
 from og5_fmi.codegen.batch import batch_library
 from og5_fmi.codegen.loop import loop_library
 from og5_fmi.cosim.compiled import RunStruct, fill_run, fmu_loop, sync_drives
-from og5_fmi.cosim.result import CHANNELS, CosimError, CosimResult, column_names, structured
+from og5_fmi.cosim.result import (
+    CHANNELS,
+    CosimError,
+    CosimResult,
+    column_names,
+    divergence_error,
+    structured,
+    variable_in,
+)
 from og5_fmi.cosim.sources import (
     ArraySource,
     FmuSource,
@@ -74,15 +80,15 @@ from og5_fmi.cosim.sources import (
     tool_rows,
     trajectory_fmu_parameters,
 )
+from og5_fmi.cosim.spec import ClosedLoop, FmuOptions
 from og5_fmi.cosim.steppers import FmuStepper, Stepper, make_stepper
 from og5_fmi.drive.axis import default_motors, make_drives
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.build import default_fmu, default_mechanism_fmu
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.model.names import JOINTS
 
-__all__ = ["Coupling", "master_loop", "run_cosim"]
+__all__ = ["Coupling", "master_loop", "run_cosim", "run_fmu_loop"]
 
 _INPUTS = [n for n, _, _ in contract.INPUTS]
 _OUTPUTS = [n for n, _, _ in contract.OUTPUTS]
@@ -122,13 +128,6 @@ class Coupling:
     tools: np.ndarray | None = field(default=None, compare=False)
 
 
-def _variable_in(message: str) -> str | None:
-    names = _INPUTS + _OUTPUTS + [n for n, _, _ in contract.PARAMETERS]
-    hits = [(m.start(), m.group(0)) for n in names
-            for m in re.finditer(rf"(?<![A-Za-z_0-9]){re.escape(n)}(?![A-Za-z_0-9])", message)]
-    return min(hits)[1] if hits else None
-
-
 def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = None,
               dt: float = 1e-3, fmu_path: str | Path | None = None,
               source: str = "python", coupling: str = "lumped",
@@ -138,7 +137,11 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
               corrector: bool = True, compiled: bool | None = None,
               trajectory_fmu: str | Path | None = None, drives: str = "model",
               drive_fmu: str | Path | None = None) -> CosimResult:
-    """Run the closed loop over a trajectory.
+    """Run the closed loop over a trajectory on the ``"fmu"`` engine.
+
+    The arguments in one call: the loop's (:class:`~og5_fmi.cosim.spec.ClosedLoop`) and the
+    engine's (:class:`~og5_fmi.cosim.spec.FmuOptions`); this is
+    ``run_loop(ClosedLoop(trajectory, machine, ...), "fmu", fmu=FmuOptions(fmu_path, ...))``.
 
     Parameters
     ----------
@@ -199,19 +202,37 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
     CosimError
         An FMU call failed or the loop diverged; ``.partial`` has the completed steps.
     """
-    _check_arguments(coupling, dt, source, corrector)
-    if drives not in ("model", "fmu"):
-        raise Og5Error(f"drives must be 'model' or 'fmu', got {drives!r}")
-    cat = catalog or load_catalog()
-    motors = tuple(motors) if motors is not None else default_motors(cat)
-    if len(motors) != 5:
-        raise Og5Error(f"need 5 motors (q order), got {len(motors)}")
-    fmu_path = Path(fmu_path) if fmu_path else default_mechanism_fmu()
+    loop = ClosedLoop(trajectory, machine, motors, dt, coupling, catalog, tunings, screw,
+                      divergence_limit, f_tool, corrector)
+    options = FmuOptions(fmu_path, source, trajectory_fmu, drives, drive_fmu, compiled)
+    return run_fmu_loop(loop, options, progress)
+
+
+def run_fmu_loop(loop: ClosedLoop, options: FmuOptions | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> CosimResult:
+    """Run ``loop`` on the ``"fmu"`` engine: the fixed-step master over the mechanism FMU
+    (the module docstring), with the FMUs and the loop's form of ``options``.
+
+    Returns
+    -------
+    CosimResult
+
+    Raises
+    ------
+    CosimError
+        An FMU call failed or the loop diverged; ``.partial`` has the completed steps.
+    """
+    options = options or FmuOptions()
+    cat = loop.catalog or load_catalog()
+    motors = loop.motors if loop.motors is not None else default_motors(cat)
+    fmu_path = Path(options.fmu_path) if options.fmu_path else default_mechanism_fmu()
+    trajectory, machine, dt = loop.trajectory, loop.machine, loop.dt
     L = machine.geometry.L
     times = trajectory.times(dt=dt)  # the grid study.prepare checks
     n = times.shape[0]
-    if source == "fmu":
-        traj_fmu = Path(trajectory_fmu) if trajectory_fmu else default_fmu("Og5Trajectory")
+    if options.source == "fmu":
+        traj_fmu = (Path(options.trajectory_fmu) if options.trajectory_fmu
+                    else default_fmu("Og5Trajectory"))
         src = FmuSource(traj_fmu, trajectory_fmu_parameters(trajectory), L)
     else:
         src = ArraySource(trajectory, times, machine.geometry)
@@ -220,15 +241,17 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
     buf = np.zeros((n, len(cols)))
     k_done = 0
     try:
-        tool0, tools = tool_rows(f_tool, n)
+        tool0, tools = tool_rows(loop.f_tool, n)
         q0, m0, static = _start(src, mech, L, tool0)
-        lumped = m0 if coupling == "lumped" else (0.0,) * 5
-        axes = make_drives(motors, lumped, dt, cat, tunings, screw)
+        lumped = m0 if loop.coupling == "lumped" else (0.0,) * 5
+        axes = make_drives(motors, lumped, dt, cat, loop.tunings, loop.screw)
         for i, d in enumerate(axes):
             d.reset(q0[i], static[i])
-        settings = Coupling(dt, lumped, corrector, divergence_limit, tool0, coupling, tools)
-        lib = _compiled_loop(drives, compiled, src)
-        stepper = None if lib else _stepper(drives, axes, L, q0, static, compiled, drive_fmu)
+        settings = Coupling(dt, lumped, loop.corrector, loop.divergence_limit, tool0,
+                            loop.coupling, tools)
+        lib = _compiled_loop(options.drives, options.compiled, src)
+        stepper = None if lib else _stepper(options.drives, axes, L, q0, static,
+                                            options.compiled, options.drive_fmu)
         t0 = _time.perf_counter()
         if lib:
             k_done = _run_compiled(lib, axes, src, mech, settings, q0, L, buf, progress)
@@ -241,7 +264,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
     finally:
         mech.free()
         src.free()
-    return CosimResult(structured(buf, cols), tuple(m.name for m in motors), dt, coupling,
+    return CosimResult(structured(buf, cols), tuple(m.name for m in motors), dt, loop.coupling,
                        tuple(lumped), wall, fmu_path.name)
 
 
@@ -283,19 +306,9 @@ def _run_compiled(lib, axes, src: ArraySource, mech: FmuInstance, cp: Coupling, 
     finally:
         sync_drives(slot, axes)
     if k < buf.shape[0]:
-        raise _diverged(k * cp.dt, int(slot.axis), float(slot.err), cp, buf[:k])
+        raise divergence_error(k * cp.dt, int(slot.axis), float(slot.err), cp.divergence_limit,
+                               cp.name, CosimResult(structured(buf[:k], column_names())))
     return k
-
-
-def _check_arguments(coupling: str, dt: float, source: str, corrector: bool) -> None:
-    if coupling not in ("lumped", "naive"):
-        raise Og5Error(f"coupling must be 'lumped' or 'naive', got {coupling!r}")
-    if not (dt > 0 and math.isfinite(dt)):
-        raise Og5Error(f"dt must be > 0 s, got {dt}")
-    if source not in ("python", "fmu"):
-        raise Og5Error(f"source must be 'python' or 'fmu', got {source!r}")
-    if corrector not in (True, False):
-        raise Og5Error(f"corrector must be True or False, got {corrector!r}")
 
 
 def _start(src, mech: FmuInstance, L: float, f_tool: Sequence[float]):
@@ -313,14 +326,8 @@ def _fmu_failure(exc: FmuCallError, t_fail: float, rows: np.ndarray, cols) -> Co
     errors = [r.message for r in exc.log if r.status == "Error"]
     msg = errors[-1] if errors else msg
     return CosimError(f"{exc.fmu} failed at t = {t_fail:.6g} s ({exc.call} returned "
-                      f"{exc.status}): {msg}", t_fail, exc.fmu, _variable_in(msg),
+                      f"{exc.status}): {msg}", t_fail, exc.fmu, variable_in(msg),
                       CosimResult(structured(rows, cols)))
-
-
-def _diverged(t: float, i: int, err: float, cp: Coupling, rows: np.ndarray) -> CosimError:
-    return CosimError(f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[i]} error| = "
-                      f"{abs(err):.3g} > {cp.divergence_limit} ({cp.name} coupling)",
-                      t, "master", JOINTS[i], CosimResult(structured(rows, column_names())))
 
 
 def _efforts(stepper: Stepper, mech: FmuInstance, io: tuple) -> list[float]:
@@ -383,7 +390,8 @@ def master_loop(stepper: Stepper, src, mech: FmuInstance, cp: Coupling,
             for i in range(5):
                 err = q_ref[i] - q[i]
                 if not abs(err) <= limit:
-                    raise _diverged(t, i, err, cp, buf[:k])
+                    raise divergence_error(t, i, err, limit, cp.name,
+                                           CosimResult(structured(buf[:k], column_names())))
                 base = 1 + i * nc
                 row[base:base + 8] = (q_ref[i], q[i], err, dq[i], ddq[i], speed[i], torque[i],
                                       current[i])

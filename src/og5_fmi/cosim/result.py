@@ -5,15 +5,18 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from og5_fmi.errors import Og5Error
+from og5_fmi.fmi import contract
 from og5_fmi.model.names import JOINTS
 
-__all__ = ["CHANNELS", "CosimError", "CosimResult", "column_names", "structured"]
+__all__ = ["CHANNELS", "CosimError", "CosimResult", "column_names", "divergence_error",
+           "structured", "variable_in"]
 
 #: Per-axis result channels, in column order.
 CHANNELS = ("ref", "actual", "error", "dq", "ddq", "motor_speed", "motor_torque", "current",
@@ -43,6 +46,25 @@ class CosimError(Og5Error):
                  partial: CosimResult):
         super().__init__(message)
         self.time, self.fmu, self.variable, self.partial = time, fmu, variable, partial
+
+
+def variable_in(message: str) -> str | None:
+    """The first variable of the mechanism FMU's contract a message names (its inputs,
+    outputs and parameters, as whole words), or None."""
+    names = [n for group in (contract.INPUTS, contract.OUTPUTS, contract.PARAMETERS)
+             for n, _, _ in group]
+    hits = [(m.start(), m.group(0)) for n in names
+            for m in re.finditer(rf"(?<![A-Za-z_0-9]){re.escape(n)}(?![A-Za-z_0-9])", message)]
+    return min(hits)[1] if hits else None
+
+
+def divergence_error(t: float, joint: int, error: float, limit: float, coupling: str,
+                     partial: CosimResult) -> CosimError:
+    """The :class:`CosimError` of a loop whose ``joint`` (q index) lost track at ``t`` [s]:
+    |tracking ``error``| beyond ``limit`` [m | rad] (``coupling`` named in the message)."""
+    return CosimError(f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[joint]} error| = "
+                      f"{abs(error):.3g} > {limit} ({coupling} coupling)",
+                      t, "master", JOINTS[joint], partial)
 
 
 def column_names() -> list[str]:

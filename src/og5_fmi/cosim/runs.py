@@ -1,107 +1,117 @@
-"""Many closed loops at once: :class:`LoopSpec` (what one :func:`run_cosim` call needs) and
-:func:`closed_loop_runs`, the one seam the study's candidates, the closed-loop sweep and
-``og5 cosim`` run their loops through: the batch engine
-(:func:`og5_fmi.cosim.batch.run_batch`, every run equal to ``run_cosim`` of the same system)
-where a C compiler is available, else ``run_cosim`` run by run.
+"""One entry for every engine: :func:`run_loop` runs a :class:`~og5_fmi.cosim.spec.ClosedLoop`
+on the FMU, batch or monolithic engine; :func:`run_loops` runs many, each on its own (the
+study's candidates and draws, the closed-loop sweep and ``og5 cosim`` go through it).
 
-Each run stands alone: a run that diverges or whose FMU fails gives its
-:class:`~og5_fmi.cosim.result.CosimError` (which joint, when, the rows up to then) in its
-place of the result list, and the others still run.
+On ``"auto"`` the batch engine (:func:`og5_fmi.cosim.batch.run_batch`, every run equal to
+the FMU engine's run of the same loop) is used where a C compiler is available and the FMU
+options are the defaults, else the FMU engine run by run.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from collections.abc import Callable, Sequence
 
-from og5_fmi.analysis.catalog import BallScrew, Catalog, Motor
-from og5_fmi.analysis.params import Machine
 from og5_fmi.codegen.batch import batch_library
-from og5_fmi.cosim.batch import BatchRun, run_batch
-from og5_fmi.cosim.master import run_cosim
+from og5_fmi.cosim.batch import check_batch_options, run_batch
+from og5_fmi.cosim.master import run_fmu_loop
+from og5_fmi.cosim.monolithic import run_monolithic
 from og5_fmi.cosim.result import CosimError, CosimResult
+from og5_fmi.cosim.spec import ENGINES, ClosedLoop, FmuOptions
+from og5_fmi.errors import Og5Error
 
-__all__ = ["LoopSpec", "closed_loop_runs"]
-
-
-@dataclass(frozen=True, eq=False)
-class LoopSpec:
-    """One closed loop: the arguments of :func:`~og5_fmi.cosim.master.run_cosim` that
-    studies and sweeps vary (the rest at their defaults: lumped coupling, corrector, the
-    trajectory object as the source, the in-process drives).
-
-    Attributes
-    ----------
-    trajectory : Trajectory or ToolPath
-        Reference motion (``duration`` and ``sample(t=...)``).
-    machine : Machine
-        Mechanism parameters.
-    motors : tuple of 5 Motor
-        Motor per joint (q order); a wrist actuator's ``gear`` is its transmission.
-    dt : float
-        Communication step [s].
-    fmu_path : Path, optional
-        Mechanism FMU (default ``Og5InverseDynamics``).
-    catalog : Catalog, optional
-        Catalogue (default screw, tuning data).
-    screw : BallScrew or tuple of 3 BallScrew, optional
-        Ball screw of the prismatic axes, or one per prismatic axis (default the
-        catalogue's).
-    f_tool : 3 float or array (n, 3)
-        Tool-tip force [N]: constant, or one row per communication point.
-    divergence_limit : float
-        |tracking error| beyond which the run stops [m | rad].
-    """
-
-    trajectory: Any
-    machine: Machine
-    motors: tuple[Motor, ...]
-    dt: float = 1e-3
-    fmu_path: Path | None = None
-    catalog: Catalog | None = None
-    screw: BallScrew | tuple[BallScrew, ...] | None = None
-    f_tool: Any = (0.0, 0.0, 0.0)
-    divergence_limit: float = 0.05
-
-    def kwargs(self) -> dict[str, Any]:
-        """The keyword arguments of :func:`run_cosim` for this run."""
-        return {"trajectory": self.trajectory, "machine": self.machine,
-                "motors": tuple(self.motors), "dt": self.dt, "fmu_path": self.fmu_path,
-                "catalog": self.catalog, "screw": self.screw, "f_tool": self.f_tool,
-                "divergence_limit": self.divergence_limit}
+__all__ = ["run_loop", "run_loops"]
 
 
-def closed_loop_runs(specs: Sequence[LoopSpec], *, threads: int | None = None,
-                     engine: str = "auto") -> list[CosimResult | CosimError]:
-    """Run every closed loop of ``specs``, each on its own.
+def _engine(engine: str, options: FmuOptions, count: int) -> str:
+    """The engine ``engine`` names, ``"auto"`` resolved."""
+    if engine not in ENGINES:
+        raise Og5Error(f"engine must be one of {', '.join(map(repr, ENGINES))}, got "
+                       f"{engine!r}")
+    if engine == "batch":
+        check_batch_options(options)
+    if engine != "auto":
+        return engine
+    return ("batch" if count and options.batch_equivalent and batch_library() is not None
+            else "fmu")
+
+
+def run_loop(loop: ClosedLoop, engine: str = "fmu", *, fmu: FmuOptions | None = None,
+             progress: Callable[[int, int], None] | None = None) -> CosimResult:
+    """Run one closed loop.
 
     Parameters
     ----------
-    specs : sequence of LoopSpec
+    loop : ClosedLoop
+        The system and the case.
+    engine : {"fmu", "batch", "monolithic", "auto"}
+        ``fmu``: the master over the mechanism FMU (:func:`~og5_fmi.cosim.run_cosim`);
+        ``batch``: the loop in generated C (needs a C compiler); ``monolithic``: the exact
+        ODE reference (:func:`~og5_fmi.cosim.run_monolithic`: the coupling settings,
+        ``divergence_limit`` and ``fmu`` do not apply); ``auto``: batch where it gives the
+        FMU engine's run, else fmu.
+    fmu : FmuOptions, optional
+        The FMU engine's options (default: the native mechanism FMU, the reference from the
+        trajectory object, the in-process drives, compiled when possible).
+    progress : callable, optional
+        ``progress(k, n)`` every 100 steps (FMU engine).
+
+    Returns
+    -------
+    CosimResult
+
+    Raises
+    ------
+    CosimError
+        The loop diverged or its mechanism refused the inputs (``.partial`` the rows done).
+    Og5Error
+        An unknown engine or options the engine cannot honour.
+    """
+    options = fmu or FmuOptions()
+    chosen = _engine(engine, options, 1)
+    if chosen == "monolithic":
+        return run_monolithic(loop.trajectory, loop.machine, loop.motors, loop.dt,
+                              loop.catalog, loop.tunings, loop.screw, f_tool=loop.f_tool)
+    if chosen == "batch":
+        (out,) = run_batch([loop], threads=1)
+        if isinstance(out, CosimError):
+            raise out
+        return out
+    return run_fmu_loop(loop, options, progress)
+
+
+def run_loops(loops: Sequence[ClosedLoop], engine: str = "auto", *,
+              fmu: FmuOptions | None = None,
+              threads: int | None = None) -> list[CosimResult | CosimError]:
+    """Run every closed loop of ``loops``, each on its own.
+
+    Parameters
+    ----------
+    loops : sequence of ClosedLoop
+    engine : {"auto", "fmu", "batch", "monolithic"}
+        As :func:`run_loop` (default ``auto``: the batch engine when a C compiler is
+        available).
+    fmu : FmuOptions, optional
+        The FMU engine's options.
     threads : int, optional
         Threads of the batch engine (default the CPU count; 1 in worker processes that
         already share the cores).
-    engine : {"auto", "batch", "run_cosim"}
-        ``auto``: the batch engine when a C compiler is available, else ``run_cosim``.
 
     Returns
     -------
     list of CosimResult or CosimError
-        In ``specs`` order: the run's result, or the error that stopped it (``.variable``
+        In ``loops`` order: the run's result, or the error that stopped it (``.variable``
         the joint of a divergence, ``.time``, ``.partial``); one failing run does not stop
-        the others. Each entry equals ``run_cosim(**spec.kwargs())`` (or what it raised).
+        the others. Each entry equals ``run_loop(loop, "fmu", fmu=fmu)`` (or what it
+        raised).
     """
-    if engine not in ("auto", "batch", "run_cosim"):
-        raise ValueError(f"engine must be 'auto', 'batch' or 'run_cosim', got {engine!r}")
-    if engine == "batch" or (engine == "auto" and specs and batch_library() is not None):
-        return run_batch([BatchRun.from_cosim_kwargs(**spec.kwargs()) for spec in specs],
-                         threads=threads)
+    options = fmu or FmuOptions()
+    chosen = _engine(engine, options, len(loops))
+    if chosen == "batch":
+        return run_batch(list(loops), threads=threads)
     out: list[CosimResult | CosimError] = []
-    for spec in specs:
+    for loop in loops:
         try:
-            out.append(run_cosim(**spec.kwargs()))
+            out.append(run_loop(loop, chosen, fmu=options))
         except CosimError as exc:
             out.append(exc)
     return out

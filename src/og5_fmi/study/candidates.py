@@ -7,7 +7,7 @@ checked on the loop's own currents; a drive that does not fit moves to the next 
 the candidate's cases run again. When a run diverges on one of the candidate's axes, the
 candidate cannot follow there: that axis gets the configured motor back and the case is run
 again, so the candidate's other axes still get complete closed loops. All runs of a round go
-through :func:`og5_fmi.cosim.closed_loop_runs` together.
+through :func:`og5_fmi.cosim.run_loops` together.
 
 A candidate is suitable only when every check passes: the motor's (:func:`axis_sizing`),
 its drive's, and the mechanics of its axis (screw, brake, gear: ``mechanics``).
@@ -20,7 +20,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 from og5_fmi.analysis.catalog import BallScrew, Catalog, Motor
-from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs
+from og5_fmi.cosim import ClosedLoop, CosimError, CosimResult, FmuOptions, run_loops
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
 from og5_fmi.sizing import (
@@ -41,7 +41,7 @@ from og5_fmi.study.mechanics import axis_mechanics, gravity_loads, load_inertias
 from og5_fmi.study.prepare import Prepared
 
 __all__ = ["CandidateContext", "VerificationError", "Verified", "candidate_context",
-           "candidate_motors", "loop_spec", "run_loops",
+           "candidate_motors", "case_loops", "loop_spec",
            "select_closed_loop_axes", "set_runner", "verify_selection"]
 
 _FAMILY_AXES = {"prismatic": (0, 1, 2), "wrist": (3, 4)}
@@ -186,19 +186,19 @@ def _trials(prep: Prepared, results: Mapping[str, CosimResult], ctx: CandidateCo
     return trials
 
 
-def loop_spec(prep: Prepared, motors, case: str, screws=None) -> LoopSpec:
+def loop_spec(prep: Prepared, motors, case: str, screws=None) -> ClosedLoop:
     """The closed loop of ``case`` in ``prep`` with ``motors`` (equipped, per joint) and
     ``screws`` (one ball screw for the three prismatic axes or three; None the catalogue's),
     with the case's tool force."""
-    return LoopSpec(prep.trajectories[case], prep.machine, motors, dt=prep.config.dt,
-                    fmu_path=prep.fmu, catalog=prep.catalog, screw=screws,
-                    f_tool=prep.f_tool.get(case, (0.0, 0.0, 0.0)))
+    return ClosedLoop(prep.trajectories[case], prep.machine, motors, dt=prep.config.dt,
+                      catalog=prep.catalog, screw=screws,
+                      f_tool=prep.f_tool.get(case, (0.0, 0.0, 0.0)))
 
 
-def run_loops(prep: Prepared, jobs: Sequence[tuple]) -> list[CosimResult | CosimError]:
+def case_loops(prep: Prepared, jobs: Sequence[tuple]) -> list[CosimResult | CosimError]:
     """The closed loops of ``jobs`` ``(equipped motors per joint, case name[, screws])``,
-    in one batch (:func:`loop_spec`)."""
-    return closed_loop_runs([loop_spec(prep, *job) for job in jobs])
+    in one batch (:func:`loop_spec`; the study's mechanism FMU where no batch engine)."""
+    return run_loops([loop_spec(prep, *job) for job in jobs], fmu=FmuOptions(prep.fmu))
 
 
 def _check_drives(prep: Prepared, tr: _Trial, ctx: CandidateContext) -> None:
@@ -254,7 +254,7 @@ def _run_rounds(prep: Prepared, trials: list[_Trial], ctx: CandidateContext,
         jobs = [(tr, c) for tr in live for c in prep.trajectories if c not in tr.results]
         if not live:
             return
-        runs = run_loops(prep, [(tr.equipped(u_min), c, tr.screw) for tr, c in jobs])
+        runs = case_loops(prep, [(tr.equipped(u_min), c, tr.screw) for tr, c in jobs])
         errors: dict[int, tuple[_Trial, str, CosimError]] = {}
         for (tr, c), r in zip(jobs, runs, strict=True):
             if isinstance(r, CosimError):
@@ -389,7 +389,7 @@ def set_runner(prep: Prepared, screws: Sequence[BallScrew | None] | None = None
 
     def run(motors: tuple[Motor, ...]) -> dict[str, CosimResult | CosimError]:
         sc = None if screws is None else tuple(screws)
-        return dict(zip(cases, run_loops(prep, [(motors, c, sc) for c in cases]),
+        return dict(zip(cases, case_loops(prep, [(motors, c, sc) for c in cases]),
                         strict=True))
 
     return run

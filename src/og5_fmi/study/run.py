@@ -28,13 +28,14 @@ from og5_fmi.analysis.energy import energy_series
 from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.analysis.rapid import RapidMove
 from og5_fmi.analysis.trajectory import Trajectory
-from og5_fmi.cosim import CosimError, run_cosim
+from og5_fmi.cosim import ClosedLoop, CosimError, FmuOptions, run_loop
 from og5_fmi.model.names import JOINTS
 from og5_fmi.processes import terminate_pool, worker_init
 from og5_fmi.sizing import SizingMargins, load_mechanics
 from og5_fmi.study.axes import closed_loop_cycles, failure_drivers, size_axes
 from og5_fmi.study.candidates import (
     candidate_context,
+    loop_spec,
     select_closed_loop_axes,
     set_runner,
     verify_selection,
@@ -67,12 +68,9 @@ from og5_fmi.study.verdict import verdict_summary
 __all__ = ["prepare_draws", "run_study"]
 
 
-def _monolithic_job(args):
-    """Worker: monolithic reference of one case (in a separate process)."""
-    traj, machine, motors, dt, catalog, f_tool = args
-    from og5_fmi.cosim.monolithic import run_monolithic
-
-    return run_monolithic(traj, machine, motors, dt=dt, catalog=catalog, f_tool=f_tool)
+def _monolithic_job(loop: ClosedLoop):
+    """Worker: monolithic reference of one case's loop (in a separate process)."""
+    return run_loop(loop, "monolithic")
 
 
 def _start_monolithic(prep: Prepared) -> tuple[ProcessPoolExecutor, dict[str, Future]]:
@@ -80,13 +78,10 @@ def _start_monolithic(prep: Prepared) -> tuple[ProcessPoolExecutor, dict[str, Fu
 
     One worker: the main process keeps the other core for the co-simulations.
     """
-    cfg = prep.config
     pool = ProcessPoolExecutor(max_workers=1, initializer=worker_init,
                                initargs=(os.getpid(),))  # dies with this process
-    futs = {name: pool.submit(_monolithic_job, (tr, prep.machine, prep.motors, cfg.dt,
-                                                prep.catalog,
-                                                prep.f_tool.get(name, (0.0,) * 3)))
-            for name, tr in prep.trajectories.items()}
+    futs = {name: pool.submit(_monolithic_job, loop_spec(prep, prep.motors, name))
+            for name in prep.trajectories}
     return pool, futs
 
 
@@ -95,8 +90,7 @@ def _run_case(prep: Prepared, name: str, bar: Progress) -> CaseResult:
     mechanism FMU), and the open-loop kinematics and dynamics of its path."""
     tr = prep.trajectories[name]
     f_tool = prep.f_tool.get(name, (0.0, 0.0, 0.0))
-    r = run_cosim(tr, prep.machine, prep.motors, dt=prep.config.dt, fmu_path=prep.fmu,
-                  catalog=prep.catalog, f_tool=f_tool)
+    r = run_loop(loop_spec(prep, prep.motors, name), "fmu", fmu=FmuOptions(prep.fmu))
     bar.done(f"{name}: co-simulation")
     s = tr.sample(n=REPORT_SAMPLES)
     joints = joint_motion(s, prep.machine.geometry)

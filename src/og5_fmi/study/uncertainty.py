@@ -6,7 +6,7 @@ motor's and drive's data sheet, the ball screw, the mechanics data, the bus) has
 non-zero width at once (:func:`og5_fmi.analysis.sampling.unit_draws`, seeded), rebuilds the
 set from each draw (the drawn motor with its drive on the drawn bus, the drawn screw on each
 prismatic axis), runs its closed loops over every case on the batch engine
-(:func:`og5_fmi.cosim.closed_loop_runs`) and takes, per joint, the same checks the
+(:func:`og5_fmi.cosim.run_loops`) and takes, per joint, the same checks the
 selection signs (:func:`og5_fmi.study.candidates.verify_selection`): the motor's, the
 drive's, the mechanics'.
 
@@ -38,7 +38,7 @@ from og5_fmi.analysis.catalog import BallScrew, Motor
 from og5_fmi.analysis.draws import Uncertain, space_of, values_by_owner
 from og5_fmi.analysis.sampling import scale_draws, unit_draws
 from og5_fmi.analysis.tolerance import bands, machine_doc, with_values
-from og5_fmi.cosim import CosimError, CosimResult, closed_loop_runs
+from og5_fmi.cosim import CosimError, CosimResult, FmuOptions, run_loops
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
 from og5_fmi.processes import terminate_pool, worker_init
@@ -252,8 +252,8 @@ def _loops(sets: Sequence[DrawnSet], threads: int | None = None
     if not sets:
         return []
     cases = list(sets[0].prep.trajectories)
-    runs = closed_loop_runs([loop_spec(d.prep, d.motors, c, d.screws)
-                             for d in sets for c in cases], threads=threads)
+    runs = run_loops([loop_spec(d.prep, d.motors, c, d.screws) for d in sets for c in cases],
+                     fmu=FmuOptions(sets[0].prep.fmu), threads=threads)
     n = len(cases)
     return [dict(zip(cases, runs[k * n:(k + 1) * n], strict=True)) for k in range(len(sets))]
 

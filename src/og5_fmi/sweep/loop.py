@@ -6,7 +6,7 @@ A point's closed loop is the sweep's trajectory at the point's placement
 design (prismatic motor on a ball screw of the design's lead, wrist actuators with the
 design's gear ratio) on the mechanism FMU
 (:func:`point_spec`). The loops of a chunk run together through
-:func:`og5_fmi.cosim.closed_loop_runs`; :func:`loop_metrics` gives the stored figures
+:func:`og5_fmi.cosim.run_loops`; :func:`loop_metrics` gives the stored figures
 (:data:`~og5_fmi.sweep.columns.LOOP_COLUMNS`):
 
 ``motor_peak_i`` [N.m], ``motor_rms_i`` [N.m], ``max_tracking_i`` [m | rad]
@@ -40,7 +40,7 @@ import numpy as np
 from og5_fmi.analysis.draws import space_of, values_by_owner
 from og5_fmi.analysis.sampling import percentiles, scale_draws, unit_draws
 from og5_fmi.analysis.tolerance import bands, machine_doc, with_values
-from og5_fmi.cosim import CosimError, CosimResult, LoopSpec, closed_loop_runs
+from og5_fmi.cosim import ClosedLoop, CosimError, CosimResult, FmuOptions, run_loops
 from og5_fmi.errors import Og5Error
 from og5_fmi.sizing import loop_figures
 from og5_fmi.sweep.columns import LOOP_COLUMNS
@@ -49,7 +49,7 @@ from og5_fmi.sweep.point import PlacedPath, design_motors, utilisation
 __all__ = ["loop_metrics", "loop_values", "point_draws", "point_spec"]
 
 
-def point_spec(ctx, point: int) -> LoopSpec:
+def point_spec(ctx, point: int) -> ClosedLoop:
     """The closed loop of sweep point ``point`` of a context (:func:`load_context`)."""
     cfg = ctx.config
     n_design, n_rot = len(ctx.designs), len(cfg.rotations)
@@ -57,8 +57,8 @@ def point_spec(ctx, point: int) -> LoopSpec:
     path = PlacedPath(cfg.trajectory(ctx.machine), ctx.machine.geometry.dr,
                       ctx.offsets[pl // n_rot], cfg.rotations[pl % n_rot])
     pmot, wmot, screw = design_motors(ctx.motors, ctx.screw, ctx.designs[d])
-    return LoopSpec(path, ctx.machine, (pmot,) * 3 + (wmot,) * 2, dt=cfg.closed_loop_dt,
-                    fmu_path=ctx.fmu, catalog=ctx.catalog, screw=screw)
+    return ClosedLoop(path, ctx.machine, (pmot,) * 3 + (wmot,) * 2, dt=cfg.closed_loop_dt,
+                      catalog=ctx.catalog, screw=screw)
 
 
 def loop_metrics(result: CosimResult, motors: Sequence) -> dict[str, float]:
@@ -80,7 +80,7 @@ def loop_metrics(result: CosimResult, motors: Sequence) -> dict[str, float]:
     return {c: out[c] for c in LOOP_COLUMNS}
 
 
-def _row(spec: LoopSpec, r: CosimResult | CosimError) -> tuple:
+def _row(spec: ClosedLoop, r: CosimResult | CosimError) -> tuple:
     """``(loop_reason, *LOOP_COLUMNS)`` of one finished or failed run."""
     if isinstance(r, CosimError):
         return (f"{type(r).__name__}: {r}",) + (None,) * len(LOOP_COLUMNS)
@@ -99,7 +99,7 @@ def loop_values(ctx, points: Sequence[int]) -> dict[int, tuple]:
     cfg = ctx.config
     specs = [point_spec(ctx, k) for k in points]
     out = {int(k): _row(s, r)
-           for k, s, r in zip(points, specs, closed_loop_runs(specs, threads=1), strict=True)}
+           for k, s, r in zip(points, specs, _runs(ctx, specs), strict=True)}
     if cfg.uncertainty_samples:
         doc = machine_doc(ctx.machine)
         for k, s in zip(points, specs, strict=True):
@@ -110,7 +110,13 @@ def loop_values(ctx, points: Sequence[int]) -> dict[int, tuple]:
     return out
 
 
-def point_draws(ctx, spec: LoopSpec, samples: int, seed: int, method: str = "lhs",
+def _runs(ctx, loops: Sequence[ClosedLoop]) -> list[CosimResult | CosimError]:
+    """The loops in one batch on one thread (the sweep's parallelism is its workers; the
+    context's mechanism FMU where no batch engine)."""
+    return run_loops(loops, fmu=FmuOptions(ctx.fmu), threads=1)
+
+
+def point_draws(ctx, spec: ClosedLoop, samples: int, seed: int, method: str = "lhs",
                 doc=None) -> tuple[float, float | None]:
     """``(pass_probability, loop_util_p95)`` of one point: ``samples`` draws of its machine
     (masses, inertias, friction), its two motor models and its screw from their bands (one
@@ -139,6 +145,6 @@ def point_draws(ctx, spec: LoopSpec, samples: int, seed: int, method: str = "lhs
         return None, None
     util = np.array([loop_metrics(r, d.motors)["loop_max_utilisation"]
                      if isinstance(r, CosimResult) else np.inf
-                     for d, r in zip(drawn, closed_loop_runs(drawn, threads=1), strict=True)])
+                     for d, r in zip(drawn, _runs(ctx, drawn), strict=True)])
     p95 = percentiles(util, (95.0,))[0]
     return float(np.mean(util <= 100.0)), p95

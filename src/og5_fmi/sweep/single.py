@@ -8,7 +8,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from og5_fmi.cosim import CosimError, CosimResult, closed_loop_runs
+from og5_fmi.cosim import CosimError, CosimResult, FmuOptions, run_loops
 from og5_fmi.sweep.config import SweepConfig, SweepError
 from og5_fmi.sweep.evaluate import load_context
 from og5_fmi.sweep.loop import point_spec
@@ -79,7 +79,7 @@ def run_point(config: SweepConfig, point: int = 0) -> CosimResult:
     if not 0 <= int(point) < config.n_points:
         raise SweepError(f"point {point} is not in the sweep (0..{config.n_points - 1})")
     ctx = load_context(config.to_json())
-    r = closed_loop_runs([point_spec(ctx, point)])[0]
+    r = run_loops([point_spec(ctx, point)], fmu=FmuOptions(ctx.fmu))[0]
     if isinstance(r, CosimError):
         raise r
     return r
