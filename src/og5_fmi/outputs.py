@@ -1,12 +1,21 @@
 """Output folders: checked before any work, published as a whole, cleaned after a kill.
 
 * :func:`check_output_folder`: ``--out`` must be a folder (or nothing yet), not under a
-  file, and writable; checked before any work.
-* :func:`make_stage` / :func:`publish`: a run writes into a staging folder inside the
-  output folder; :func:`publish` writes the run's manifest (:data:`MANIFEST`, the list of
-  its files) into the stage, then, with SIGINT/SIGTERM held back, moves the files into
-  place (each an atomic rename), removes the files of the previous run's manifest that
-  this run does not write (stale cases), and moves the manifest last.
+  file, and writable; checked before any work. ``--out`` itself may be a symbolic link to a
+  folder (the user's explicit choice: followed as the top folder only); a dangling one is
+  refused.
+* :func:`staged` / :func:`make_stage` / :func:`publish`: a run writes into a staging folder
+  inside the output folder; :func:`publish` first checks every destination of the set (no
+  symbolic link on the way, no folder where a file goes, no file where a folder goes: links
+  inside the output folder are never followed for writing or deleting) and creates the
+  folders; then writes the run's manifest (the list of its files) into the stage, the point
+  from which the set is published whatever happens; then, with SIGINT/SIGTERM held back,
+  moves the files into place (each an atomic rename; a replaced file is kept in the stage,
+  hard-linked), moves the files of the previous run's manifest that this run does not write
+  (stale cases) into the stage, and moves the manifest last. An error during the moves
+  rolls them back (the previous set is restored byte for byte); a kill is rolled forward by
+  :func:`recover`. A full disk inside :func:`staged` is one
+  :class:`~og5_fmi.errors.DiskFullError` naming the folder and the space needed.
 * :func:`recover`: a stage left by a process that died (SIGKILL) is finished if it holds
   a manifest (the run had completed; its moves are replayed) and removed otherwise, so
   the folder holds either the old run or the new one, complete.
@@ -20,34 +29,43 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 
-from og5_fmi.errors import Og5Error
-from og5_fmi.files import atomic_write_text
+from og5_fmi.errors import DiskFullError, Og5Error
+from og5_fmi.files import atomic_write_text, disk_full_guard, is_disk_full
 from og5_fmi.processes import deferred_signals, process_alive
 
 __all__ = ["MANIFEST", "check_output_folder", "make_stage", "publish", "recover",
-           "run_scope"]
+           "run_scope", "staged"]
 
-#: The file, in an output folder, listing the files of the run that wrote it.
+#: The file, in an output folder, listing the files of the run that wrote it (the default
+#: set's; another set, e.g. ``og5 system``'s, has its own ``.og5-manifest-<set>.json``).
 MANIFEST = ".og5-manifest.json"
 _STAGE = ".og5-stage-"
+#: In a stage being published: the files the publish replaced or removed (until it is done).
+_OLD = ".og5-old"
+_MANIFEST_NAME = re.compile(r"\.og5-manifest(-[a-z0-9]+)?\.json")
 
 
 def check_output_folder(path: str | os.PathLike, option: str = "--out") -> Path:
     """Check, before any work, that ``path`` can be the output folder: a folder or nothing
-    yet, not lying under a file, and writable (a probe file is created and removed in it or
-    in its nearest existing parent, so read-only file systems are caught too).
+    yet (a symbolic link to a folder is followed, as the top folder only; a dangling one is
+    refused), not lying under a file, and writable (a probe file is created and removed in
+    it or in its nearest existing parent, so read-only file systems are caught too).
 
     Raises
     ------
     Og5Error
         Naming ``option``, the path and what is wrong.
+    DiskFullError
+        The disk holding it is full.
     """
     path = Path(path)
     where = f"{option} {str(path)!r}"
@@ -58,13 +76,19 @@ def check_output_folder(path: str | os.PathLike, option: str = "--out") -> Path:
             raise Og5Error(f"{where} is a file, not a folder")
         probe = path
         while not probe.exists() and probe != probe.parent:
+            if probe.is_symlink():
+                raise Og5Error(f"{where}: {str(probe)!r} is a symbolic link to "
+                               f"{os.readlink(probe)!r}, which does not exist")
             probe = probe.parent
         if not probe.is_dir():
             raise Og5Error(f"{where} lies under {str(probe)!r}, which is a file, not a "
                            "folder")
-        fd, tmp = tempfile.mkstemp(prefix=".og5-probe-", dir=probe)
+        with disk_full_guard(probe, _set_bytes(path) or None, "a probe file"):
+            fd, tmp = tempfile.mkstemp(prefix=".og5-probe-", dir=probe)
         os.close(fd)
         os.unlink(tmp)
+    except DiskFullError:
+        raise
     except OSError as exc:
         raise Og5Error(f"{where}: cannot write there "
                        f"({getattr(exc, 'strerror', None) or exc})") from None
@@ -79,57 +103,266 @@ def make_stage(out: Path, kind: str) -> Path:
     return Path(tempfile.mkdtemp(prefix=f"{_STAGE}{kind}-{os.getpid()}-", dir=out))
 
 
+@contextlib.contextmanager
+def staged(out: Path, kind: str, manifest: str = MANIFEST,
+           what: str = "the results") -> Iterator[Path]:
+    """A stage (:func:`make_stage`) for a run's set, to :func:`publish` inside the block.
+
+    On leaving, the stage is removed unless its publish is under way (its manifest is in
+    it: :func:`recover` finishes it). A full disk met inside the block (ENOSPC, EDQUOT) is
+    one :class:`~og5_fmi.errors.DiskFullError` naming ``out``, the space free and about the
+    space the set needs (its staged part, or the previous set of ``manifest``).
+    """
+    stage = None
+    try:
+        stage = make_stage(out, kind)
+        yield stage
+    except OSError as exc:
+        if isinstance(exc, Og5Error) or not is_disk_full(exc):
+            raise
+        needed = max(_tree_bytes(stage), _set_bytes(out, manifest)) or None
+        with disk_full_guard(out, needed, what):
+            raise
+    finally:
+        if stage is not None and not _plain_file(stage, MANIFEST):
+            shutil.rmtree(stage, ignore_errors=True)
+
+
 def _safe_rel(rel: str) -> bool:
     p = Path(rel)
     return bool(p.parts) and not p.is_absolute() and ".." not in p.parts
 
 
-def _manifest(folder: Path) -> list[str] | None:
+def _kind(path: Path) -> int | None:
+    """The file type of ``path`` itself (a link is a link), None if there is nothing."""
     try:
-        files = json.loads((folder / MANIFEST).read_text())["files"]
-    except (OSError, ValueError, KeyError, TypeError):
+        return stat.S_IFMT(os.lstat(path).st_mode)
+    except (FileNotFoundError, NotADirectoryError):
         return None
-    return [f for f in files if isinstance(f, str) and _safe_rel(f)]
 
 
-def _finish(stage: Path, out: Path, files: Sequence[str]) -> None:
-    """Move the staged ``files`` into ``out`` in order, drop the previous run's files that
-    are not among them, move the manifest last, remove the stage (idempotent: replaying
-    it after an interruption gives the same folder)."""
+def _obstacle(top: Path, rel: str) -> str | None:
+    """What keeps the file ``top / rel`` from being written without following a link: a
+    symbolic link on the way or in its place, a file where a folder goes, a folder (or
+    anything but a regular file) where the file goes; None if nothing (missing is fine)."""
+    path, parts = top, Path(rel).parts
+    for i, part in enumerate(parts):
+        path = path / part
+        kind = _kind(path)
+        if kind is None:
+            return None
+        if kind == stat.S_IFLNK:
+            return f"{str(path)!r} is a symbolic link (to {os.readlink(path)!r})"
+        if i < len(parts) - 1 and kind != stat.S_IFDIR:
+            return f"{str(path)!r} is a file where the folder of {rel!r} goes"
+        if i == len(parts) - 1 and kind != stat.S_IFREG:
+            what = "a folder" if kind == stat.S_IFDIR else "not a regular file"
+            return f"{str(path)!r} is {what} where the file {rel!r} goes"
+    return None
+
+
+def _plain_file(top: Path, rel: str) -> bool:
+    """``top / rel`` is a regular file reached through real folders (no link followed)."""
+    return _obstacle(top, rel) is None and _kind(top / rel) == stat.S_IFREG
+
+
+def _read_manifest(path: Path) -> tuple[list[str], str] | None:
+    """(files, the manifest's name in the output folder) of a manifest file, or None."""
+    try:
+        doc = json.loads(path.read_text())
+        files, name = doc["files"], doc.get("manifest", MANIFEST)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+    if not isinstance(name, str) or not _MANIFEST_NAME.fullmatch(name):
+        name = MANIFEST
+    return [f for f in files if isinstance(f, str) and _safe_rel(f)], name
+
+
+def _manifest(folder: Path, name: str = MANIFEST) -> list[str] | None:
+    doc = _read_manifest(folder / name)
+    return None if doc is None else doc[0]
+
+
+def _tree_bytes(folder: Path | None) -> int:
+    if folder is None:
+        return 0
+    with contextlib.suppress(OSError):
+        return sum(p.lstat().st_size for p in folder.rglob("*") if p.is_file())
+    return 0
+
+
+def _set_bytes(out: Path, manifest: str = MANIFEST) -> int:
+    """The size of the set ``out``'s ``manifest`` lists [bytes] (0 if none)."""
+    total = 0
+    for rel in _manifest(Path(out), manifest) or []:
+        if _plain_file(Path(out), rel):
+            with contextlib.suppress(OSError):
+                total += (Path(out) / rel).lstat().st_size
+    return total
+
+
+def _back_up(dst: Path, old: Path) -> None:
+    """Keep the file ``dst`` is about to be replaced by as ``old`` (a hard link: ``dst``
+    stays in place meanwhile; moved there where links are not supported)."""
+    if _kind(old) is not None:  # backed up already (a replay after a kill)
+        return
+    old.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(dst, old, follow_symlinks=False)
+    except OSError as exc:
+        if is_disk_full(exc):
+            raise
+        os.replace(dst, old)
+
+
+def _finish(stage: Path, out: Path, files: Sequence[str], manifest: str = MANIFEST) -> None:
+    """Move the staged ``files`` into ``out`` in order (each file replaced kept in the
+    stage's :data:`_OLD`), move the previous set's files that are not among them there too,
+    move the manifest last, remove the stage (idempotent: replaying it after an
+    interruption gives the same folder). No link in ``out`` is followed."""
+    old = stage / _OLD
     for rel in files:
-        src = stage / rel
-        if src.is_file():
-            (out / rel).parent.mkdir(parents=True, exist_ok=True)
-            os.replace(src, out / rel)
+        if _plain_file(stage, rel) and _obstacle(out, rel) is None:
+            dst = out / rel
+            if _kind(dst) == stat.S_IFREG:
+                _back_up(dst, old / rel)
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(stage / rel, dst)
     keep = set(files)
-    for rel in _manifest(out) or []:
-        old = out / rel
-        if rel not in keep and old.is_file() and not old.is_symlink():
-            old.unlink()
-            if old.parent != out:
+    for rel in _manifest(out, manifest) or []:
+        if rel not in keep and _plain_file(out, rel):
+            (old / rel).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(out / rel, old / rel)
+            if (out / rel).parent != out:
                 with contextlib.suppress(OSError):  # a folder left empty by a stale case
-                    old.parent.rmdir()
-    if (stage / MANIFEST).is_file():
-        os.replace(stage / MANIFEST, out / MANIFEST)
+                    (out / rel).parent.rmdir()
+    if _plain_file(stage, MANIFEST):
+        os.replace(stage / MANIFEST, out / manifest)
     shutil.rmtree(stage, ignore_errors=True)
 
 
-def publish(stage: Path, out: Path, files: Sequence[str]) -> list[Path]:
+def _roll_back(stage: Path, out: Path, files: Sequence[str]) -> None:
+    """Undo an interrupted :func:`_finish` (before its manifest move): the new files back
+    into the stage, the replaced and removed ones back in place, the stage's manifest gone
+    (the stage is then an unpublished one)."""
+    for rel in files:
+        if _kind(stage / rel) is None and _plain_file(out, rel):
+            os.replace(out / rel, stage / rel)
+    old = stage / _OLD
+    for path in sorted(old.rglob("*")) if old.is_dir() else []:
+        rel = str(path.relative_to(old))
+        if _plain_file(old, rel) and _obstacle(out, rel) is None:
+            (out / rel).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(path, out / rel)
+    (stage / MANIFEST).unlink()
+
+
+def _prepare(stage: Path, out: Path, files: Sequence[str], manifest: str) -> list[Path]:
+    """Check every destination of the set (:func:`_obstacle`) and create the folders the
+    moves need (in ``out`` and the stage's :data:`_OLD`), before anything is moved.
+
+    Returns
+    -------
+    list of Path
+        The folders created in ``out`` (removed again if the publish is given up).
+    """
+    for rel in (*files, manifest):
+        why = _obstacle(out, rel)
+        if why is not None:
+            rule = ("og5 follows no symbolic link inside the output folder: "
+                    if "symbolic link" in why else "")
+            raise Og5Error(f"cannot publish into {str(out)!r}: {why}; nothing was replaced "
+                           f"({rule}move it away or choose another output folder)")
+    stale = [f for f in _manifest(out, manifest) or [] if f not in set(files)]
+    created: list[Path] = []
+    try:
+        for rel in files:
+            for p in reversed((out / rel).parents):
+                if p.is_relative_to(out) and p != out and _kind(p) is None:
+                    p.mkdir()
+                    created.append(p)
+        for rel in (*files, *stale):
+            (stage / _OLD / rel).parent.mkdir(parents=True, exist_ok=True)
+    except BaseException:
+        _remove_folders(created)
+        raise
+    return created
+
+
+def _remove_folders(folders: Sequence[Path]) -> None:
+    for p in reversed(folders):
+        with contextlib.suppress(OSError):
+            p.rmdir()
+
+
+def publish(stage: Path, out: Path, files: Sequence[str],
+            manifest: str = MANIFEST) -> list[Path]:
     """Replace the run's output set in ``out`` by the staged ``files`` (relative paths, in
     the order to move them: the report last) as a whole; see the module docstring.
+
+    Parameters
+    ----------
+    stage : Path
+        The run's stage (:func:`make_stage`), holding ``files``.
+    out : Path
+        The output folder.
+    files : sequence of str
+        The set, relative to ``stage`` and ``out``.
+    manifest : str
+        The set's manifest in ``out`` (:data:`MANIFEST`, or ``.og5-manifest-<set>.json``
+        for a set of its own that shares the folder).
 
     Returns
     -------
     list of Path
         The files, in ``out``.
+
+    Raises
+    ------
+    Og5Error
+        A file is not staged, or a destination is taken (a link, a folder where a file
+        goes, ...): nothing is moved. An error during the moves: they are rolled back, the
+        previous set is as it was (a full disk is raised as the OSError it is, for
+        :func:`staged` to name).
     """
-    bad = [f for f in files if not _safe_rel(f) or not (stage / f).is_file()]
+    bad = [f for f in files if not _safe_rel(f) or Path(f).parts[0].startswith(".og5-")
+           or not _plain_file(stage, f)]
     if bad:
         raise Og5Error(f"cannot publish {bad[0]!r}: not a staged file inside the stage")
-    atomic_write_text(stage / MANIFEST, json.dumps({"files": list(files)}, indent=1))
+    if not _MANIFEST_NAME.fullmatch(manifest):
+        raise Og5Error(f"cannot publish with the manifest {manifest!r}: not a manifest name")
+    created = _prepare(stage, out, files, manifest)
+    try:
+        atomic_write_text(stage / MANIFEST, json.dumps({"files": list(files),
+                                                        "manifest": manifest}, indent=1))
+    except BaseException:
+        _remove_folders(created)
+        raise
     with deferred_signals():
-        _finish(stage, out, files)
+        try:
+            _finish(stage, out, files, manifest)
+        except Exception as exc:  # a kill (SIGKILL, BaseException) is rolled forward
+            _abandon(stage, out, files, created, exc)
     return [out / f for f in files]
+
+
+def _abandon(stage: Path, out: Path, files: Sequence[str], created: Sequence[Path],
+             exc: Exception) -> None:
+    """Roll an interrupted publish back and raise why; if even that fails, leave the stage
+    with its manifest for :func:`recover` to finish, and say so."""
+    try:
+        _roll_back(stage, out, files)
+        _remove_folders(created)
+    except OSError:
+        raise Og5Error(f"publishing into {str(out)!r} stopped half-way "
+                       f"({getattr(exc, 'strerror', None) or exc}) and could not be rolled "
+                       f"back: the run's files wait in {stage.name}, which the next og5 run "
+                       "on this folder completes") from None
+    if isinstance(exc, OSError) and is_disk_full(exc):
+        raise exc
+    where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+    raise Og5Error(f"cannot publish into {str(out)!r}: {getattr(exc, 'strerror', None) or exc}"
+                   f"{where}; the previous results there are kept as they were") from None
 
 
 def _stage_pid(stage: Path) -> int | None:
@@ -139,23 +372,20 @@ def _stage_pid(stage: Path) -> int | None:
         return None
 
 
-    return True
-
-
 def recover(out: Path, pids: Iterable[int] | None = None) -> None:
     """Finish or remove the stages in ``out`` of processes that died (or of ``pids``):
     finished if the stage holds a manifest, removed otherwise."""
     pids = None if pids is None else set(pids)
     for stage in sorted(Path(out).glob(f"{_STAGE}*")):
         pid = _stage_pid(stage)
-        if pid is None or not stage.is_dir():
+        if pid is None or _kind(stage) != stat.S_IFDIR:  # a link is no stage: not followed
             continue
         if (pid in pids) if pids is not None else (pid != os.getpid() and not process_alive(pid)):
-            files = _manifest(stage)
-            if files is None:
+            doc = _read_manifest(stage / MANIFEST) if _plain_file(stage, MANIFEST) else None
+            if doc is None:
                 shutil.rmtree(stage, ignore_errors=True)
             else:
-                _finish(stage, out, files)
+                _finish(stage, Path(out), *doc)
 
 
 @contextlib.contextmanager
@@ -167,7 +397,8 @@ def run_scope(outs: Sequence[str | os.PathLike] = ()) -> Iterator[Path]:
     however it ends (also SIGKILL), then removes the folder and recovers this process's
     stages in ``outs``.
     """
-    tmp = Path(tempfile.mkdtemp(prefix=f"og5-run-{os.getpid()}-"))
+    with disk_full_guard(tempfile.gettempdir(), what="the run's temporary folder"):
+        tmp = Path(tempfile.mkdtemp(prefix=f"og5-run-{os.getpid()}-"))
     # A bare interpreter (-S, no og5 import: ~10 ms to start, so a run that stops at its
     # config check is not slowed); the full recovery only if a stage of this run is left.
     cmd = [sys.executable, "-S", "-c", _WATCHDOG, sys.executable, str(os.getpid()), str(tmp),

@@ -7,20 +7,21 @@ figures and series moved first, the report and the summary last, each move an at
 rename, SIGINT/SIGTERM held back meanwhile; files of cases of the previous run that this
 run does not write removed). An interrupted run leaves the previous results (or none) and
 never a half-written report; a run killed during the moves is completed by the next one
-(or by the command's watchdog) from its manifest.
+(or by the command's watchdog) from its manifest; an error during the moves (a full disk)
+rolls them back. A link, or a folder, where a file of the set goes is refused before
+anything is moved; a full disk is one line naming the folder and the space needed.
 """
 
 from __future__ import annotations
 
 import json
-import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from og5_fmi.errors import Og5Error
 from og5_fmi.files import atomic_write_text
-from og5_fmi.outputs import MANIFEST, check_output_folder, make_stage, publish
+from og5_fmi.outputs import MANIFEST, check_output_folder, publish, staged
 from og5_fmi.plotting import save_figure
 from og5_fmi.report.figures import (
     dynamics_figure,
@@ -172,28 +173,25 @@ def write_study(result: StudyResult, out: str | Path = "out", progress: bool = F
     from og5_fmi.study.progress import Progress  # not at import: keeps `og5 table1` light
 
     out = check_output_folder(out, "output folder")
-    stage = make_stage(out, "study")
-    try:
-        with Progress(len(result.cases) + 4, "og5 report", progress, hook) as bar:
-            (stage / "figures").mkdir()
-            (stage / "timeseries").mkdir()
-            for name in result.cases:
-                _write_case(result, name, stage)
-                bar.done(f"{name}: time series and figures")
-            figs = result.summary["figures"]
-            save_figure(torque_speed_figure(result.cosim, result.motors, result.sizing),
-                        stage / figs["torque_speed"])
-            save_figure(utilisation_figure(result.sizing), stage / figs["utilisation"])
-            _write_quadrants(result, stage)
-            save_figure(_thermal(result), stage / figs["thermal"])
-            _write_tornado(result.summary, stage)
-            bar.done("torque-speed figures")
-            write_system(result, stage, fmus=fmus)  # og5_closed_loop.ssp, reference.csv
-            bar.done("system of FMUs")
-            _write_report(result, stage)
-            bar.done("report")
-            written = _publish(stage, out)
-            bar.done("written")
-        return written
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+    with staged(out, "study") as stage, Progress(len(result.cases) + 4, "og5 report",
+                                                 progress, hook) as bar:
+        (stage / "figures").mkdir()
+        (stage / "timeseries").mkdir()
+        for name in result.cases:
+            _write_case(result, name, stage)
+            bar.done(f"{name}: time series and figures")
+        figs = result.summary["figures"]
+        save_figure(torque_speed_figure(result.cosim, result.motors, result.sizing),
+                    stage / figs["torque_speed"])
+        save_figure(utilisation_figure(result.sizing), stage / figs["utilisation"])
+        _write_quadrants(result, stage)
+        save_figure(_thermal(result), stage / figs["thermal"])
+        _write_tornado(result.summary, stage)
+        bar.done("torque-speed figures")
+        write_system(result, stage, fmus=fmus)  # og5_closed_loop.ssp, reference.csv
+        bar.done("system of FMUs")
+        _write_report(result, stage)
+        bar.done("report")
+        written = _publish(stage, out)
+        bar.done("written")
+    return written
