@@ -151,7 +151,7 @@ def cmd_system(args) -> int:
     own run of it beside (the study runs first: its selection gives the ``smallest`` set)."""
     from dataclasses import replace
 
-    from og5_fmi.report.system import write_system
+    from og5_fmi.report.system import publish_system
     from og5_fmi.study import load_config, run_study
 
     config = replace(load_config(args.config), monolithic=False)
@@ -159,7 +159,7 @@ def cmd_system(args) -> int:
     if args.case is not None and args.case not in names:
         raise Og5Error(f"--case {args.case!r} is not a case of the study ({', '.join(names)})")
     result = run_study(config, progress=not args.no_progress)
-    written = write_system(result, args.out, args.case)
+    written = publish_system(result, args.out, args.case)
     if not written:
         raise Og5Error("no case of the study has a trajectory (tool paths from CSV files "
                        "have no trajectory FMU)")

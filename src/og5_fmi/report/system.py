@@ -6,6 +6,11 @@ The package holds one parameter set per motor choice of the study: ``configured`
 study's motors, the default) and, when the study selected motors, ``smallest`` (the
 smallest suitable ones after the closed-loop verification). ``reference.csv`` is the study's
 own closed loop of the case with the configured motors.
+
+``og5 system`` publishes the two as a set of their own (:func:`publish_system`: staged,
+then moved in with the manifest ``.og5-manifest-system.json``, :func:`og5_fmi.outputs.publish`),
+so a kill never leaves a new package beside an old reference and the folder may hold a
+study's set as well.
 """
 
 from __future__ import annotations
@@ -16,12 +21,16 @@ from typing import TYPE_CHECKING
 from og5_fmi.analysis.trajectory import Trajectory
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
+from og5_fmi.outputs import check_output_folder, publish, staged
 
 if TYPE_CHECKING:
     from og5_fmi.analysis.catalog import Motor
     from og5_fmi.study import StudyResult
 
-__all__ = ["motor_sets", "system_case", "write_system"]
+__all__ = ["SYSTEM_MANIFEST", "motor_sets", "publish_system", "system_case", "write_system"]
+
+#: The manifest of ``og5 system``'s set in its output folder.
+SYSTEM_MANIFEST = ".og5-manifest-system.json"
 
 
 def motor_sets(result: StudyResult) -> dict[str, tuple[Motor, ...]]:
@@ -81,3 +90,29 @@ def write_system(result: StudyResult, out: str | Path, case: str | None = None,
     c = result.cases[name]
     return write_closed_loop(out, c.trajectory, prep.machine, motor_sets(result), c.cosim,
                              result.config.dt, prep.catalog, fmus)
+
+
+def publish_system(result: StudyResult, out: str | Path, case: str | None = None,
+                   fmus=None) -> list[Path]:
+    """Write the system of a case (:func:`write_system`) into ``out`` as one set: staged,
+    then published with its own manifest (:data:`SYSTEM_MANIFEST`); ``og5 system``.
+
+    Returns
+    -------
+    list of Path
+        The files, in ``out`` (none if the study has no trajectory case).
+
+    Raises
+    ------
+    Og5Error
+        As :func:`system_case`, or a destination is taken (:func:`og5_fmi.outputs.publish`).
+    DiskFullError
+        The disk of ``out`` is full (the previous files are kept).
+    """
+    out = check_output_folder(out)
+    name = system_case(result, case)
+    if name is None:
+        return []
+    with staged(out, "system", SYSTEM_MANIFEST, "the system package") as stage:
+        files = write_system(result, stage, name, fmus)
+        return publish(stage, out, [str(f.relative_to(stage)) for f in files], SYSTEM_MANIFEST)
