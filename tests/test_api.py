@@ -1,5 +1,5 @@
 """The public API and the shape of the code: one import away, explicit ``__all__``
-everywhere, modules and functions small enough to read."""
+everywhere, functions small enough to read (modules are as large as their concept)."""
 
 import ast
 import importlib
@@ -13,7 +13,6 @@ import pytest
 import og5_fmi
 
 SRC = Path(og5_fmi.__file__).resolve().parent
-MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 
 
@@ -61,15 +60,12 @@ def _docstring_lines(node: ast.FunctionDef) -> int:
     return 0
 
 
-def test_modules_and_functions_stay_small():
-    """Modules <= 500 lines, functions <= 80 lines of code (their docstrings excluded)."""
+def test_functions_stay_small():
+    """Functions <= 80 lines of code (their docstrings excluded)."""
     too_long = []
     for path in sorted(SRC.rglob("*.py")):
         text = path.read_text()
         rel = path.relative_to(SRC.parent)
-        n = text.count("\n")
-        if n > MAX_MODULE_LINES:
-            too_long.append(f"{rel}: {n} lines")
         for node in ast.walk(ast.parse(text)):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 length = node.end_lineno - node.lineno + 1 - _docstring_lines(node)

@@ -187,7 +187,7 @@ def test_gear_life_by_hand():
 def test_gear_average_input_speed_by_hand():
     """1000 rpm for 1 s then a 1 s dwell: a time-mean input speed of 500 rpm against the
     limit for the average input speed, 3500 rpm: 14.286 %."""
-    from og5_fmi.sizing.gear_life import GEAR_AVERAGE_INPUT_SPEED, check_gear_average_input_speed
+    from og5_fmi.sizing.gear import GEAR_AVERAGE_INPUT_SPEED, check_gear_average_input_speed
 
     rating = GearLifeRating(7000.0, 2000.0 * RPM, None, 3500.0 * RPM)
     n_in = 1000.0 * RPM

@@ -63,9 +63,9 @@ def trace_margins() -> MarginTrace:
 
 
 def _printer():
-    from og5_fmi.codegen.source import _c_printer
+    from og5_fmi.codegen.source import c_printer
 
-    pr = _c_printer()
+    pr = c_printer()
     pr._settings["order"] = "none"  # keep the traced operation order
     return pr
 

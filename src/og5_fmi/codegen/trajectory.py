@@ -159,9 +159,9 @@ def _body(reps, outputs, out: str, names, used_from) -> list[str]:
     """Statements of one generated function: parameters read, cse temporaries, outputs."""
     import sympy as sp
 
-    from og5_fmi.codegen.source import _c_printer
+    from og5_fmi.codegen.source import c_printer
 
-    pr = _c_printer()
+    pr = c_printer()
     used = set().union(*(e.free_symbols for _, e in reps), *(e.free_symbols for e in outputs))
     lines = [f"    const double {s.name} = prm[{k}];" for k, s in enumerate(used_from)
              if s in used]

@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from og5_fmi.codegen.batch import RUN_FIELDS
-from og5_fmi.drive.bank import _Drive
+from og5_fmi.drive.bank import DriveStruct
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
 from og5_fmi.model.drive import STEP_STATE
 
@@ -31,7 +31,7 @@ _CT = {"double": ctypes.c_double, "ptr": ctypes.c_void_p, "i64": ctypes.c_longlo
 class RunStruct(ctypes.Structure):
     """``og5_batch_run``: the five drives, then :data:`og5_fmi.codegen.batch.RUN_FIELDS`."""
 
-    _fields_ = [("drive", _Drive * 5)] + [
+    _fields_ = [("drive", DriveStruct * 5)] + [
         (name, _CT[kind] * count if count > 1 else _CT[kind]) for name, kind, count in RUN_FIELDS]
 
 
@@ -44,7 +44,7 @@ def fill_run(slot: RunStruct, drives, lumped: Sequence[float], q0: Sequence[floa
     result rows ``out`` (n, 51) and a tool-force profile ``tools`` (n, 3, or None: ``tool``
     throughout; all C-contiguous float arrays the caller keeps alive)."""
     for i, d in enumerate(drives):
-        slot.drive[i] = _Drive(*d.model.constants, *d.state)
+        slot.drive[i] = DriveStruct(*d.model.constants, *d.state)
     slot.lumped[:] = list(lumped)
     slot.q0[:] = list(q0)
     slot.tool[:] = list(tool)

@@ -9,11 +9,12 @@ from og5_fmi.drive.axis import AxisDrive
 from og5_fmi.errors import Og5Error
 from og5_fmi.model.drive import STEP_CONSTANTS, STEP_RESULTS, STEP_STATE
 
-__all__ = ["DriveBank"]
+__all__ = ["DriveBank", "DriveStruct"]
 
 
-class _Drive(ctypes.Structure):
-    """One drive of the bank: the C struct ``og5_drive`` (constants, then state)."""
+class DriveStruct(ctypes.Structure):
+    """One drive: the C struct ``og5_drive`` (constants, then state) of the bank and of the
+    batch engine's runs."""
 
     _fields_ = [(name, ctypes.c_double) for name in STEP_CONSTANTS + STEP_STATE]
 
@@ -48,13 +49,14 @@ class DriveBank:
     """
 
     def __init__(self, drives: Sequence[AxisDrive], library: ctypes.CDLL) -> None:
-        if library.og5_drive_size() != ctypes.sizeof(_Drive):
+        if library.og5_drive_size() != ctypes.sizeof(DriveStruct):
             raise Og5Error("the generated drive bank and DriveBank disagree on the struct "
                            "layout")
         self.drives = list(drives)
         m = len(self.drives)
         self.size = m
-        self.slots = (_Drive * m)(*(_Drive(*d.model.constants, *d.state) for d in self.drives))
+        self.slots = (DriveStruct * m)(*(DriveStruct(*d.model.constants, *d.state)
+                                         for d in self.drives))
         self._fn = library.og5_drives_step
         self.refs = (ctypes.c_double * (3 * m))()
         self.load = (ctypes.c_double * m)()

@@ -24,7 +24,7 @@ from og5_fmi.fmi.build import build_fmus, default_fmu
 from og5_fmi.fmi.native_inverse import start_values
 from og5_fmi.fmi.native_joint import home_joints
 from og5_fmi.model.dynamics import OUTPUT_NAMES
-from og5_fmi.model.names import EFFORTS
+from og5_fmi.model.names import EFFORTS, JOINT_MOTION, JOINTS
 
 __all__ = ["FMU_BUILDERS", "build_all_fmus", "build_drive_fmu", "default_drive_fmu",
            "drive_fmu_values", "fmu_parameters", "home_load"]
@@ -48,7 +48,8 @@ def home_load(machine: Machine) -> tuple[tuple[float, ...], tuple[float, ...],
     y = contract.evaluate(start_values(machine)[:len(contract.INPUTS)], prm)
     efforts = tuple(y[OUTPUT_NAMES.index(n)] for n in EFFORTS)
     mass = tuple(y[OUTPUT_NAMES.index(f"M_{i}{i}")] for i in range(1, 6))
-    return home[0:3] + home[9:11], efforts, mass
+    q = tuple(home[JOINT_MOTION.index(j)] for j in JOINTS)  # the positions of the motion
+    return q, efforts, mass
 
 
 def drive_fmu_values(axis: int = 0, machine: Machine | None = None, motor: Motor | None = None,

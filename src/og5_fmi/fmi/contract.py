@@ -19,13 +19,13 @@ from og5_fmi.analysis.params import Machine
 from og5_fmi.codegen.trajectory import PARAMETERS as _TRAJECTORY_SOURCE_PARAMETERS
 from og5_fmi.model.constraints import CONSTRAINTS, UNIT_TOL, Constraint, input_margins
 from og5_fmi.model.dynamics import INPUT_NAMES, OUTPUT_NAMES, PARAM_NAMES, inverse_dynamics_c
-from og5_fmi.model.names import WRIST_BODIES
+from og5_fmi.model.names import TASK_MOTION, WRIST_BODIES
 from og5_fmi.model.ops import MATH
 
 __all__ = [
     "INPUTS", "NONNEGATIVE_PARAMETERS", "OUTPUTS", "PARAMETERS", "TRAJECTORY_OUTPUTS",
     "TRAJECTORY_PARAMETERS", "UNIT_EXPONENTS", "default_parameters", "evaluate",
-    "input_problem", "model_parameters", "output_problem", "parameter_problem",
+    "input_problem", "model_parameters", "output_problem", "parameter_problem", "variables",
 ]
 
 _AXES = ("x", "y", "z")
@@ -101,8 +101,23 @@ _params += [
 #: Parameters of Og5InverseDynamics: (name, unit, description).
 PARAMETERS: tuple[tuple[str, str, str], ...] = tuple(_params)
 
+_VARIABLES = {entry[0]: entry for entry in INPUTS + OUTPUTS}
+
+
+def variables(names: Sequence[str]) -> tuple[tuple[str, str, str], ...]:
+    """The contract's ``(name, unit, description)`` of the inputs and outputs ``names`` (a
+    group of :mod:`og5_fmi.model.names`, e.g. ``JOINT_MOTION + TOOL_FORCE``), in that order.
+
+    Raises
+    ------
+    KeyError
+        A name that is no input or output of Og5InverseDynamics.
+    """
+    return tuple(_VARIABLES[n] for n in names)
+
+
 #: Output variables of Og5Trajectory (the inputs of Og5InverseDynamics but the tool force).
-TRAJECTORY_OUTPUTS = INPUTS[:18]
+TRAJECTORY_OUTPUTS = variables(TASK_MOTION)
 
 #: Parameters of Og5Trajectory: (name, unit, description); those of the generated
 #: trajectory source but the leg length, which the pythonfmu FMU takes from the machine.

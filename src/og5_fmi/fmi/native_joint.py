@@ -28,6 +28,14 @@ from og5_fmi.fmi.native_inverse import CHECK_SOURCES, parameter_contract
 from og5_fmi.fmi.source_files import source_file
 from og5_fmi.model.dynamics import PARAM_NAMES
 from og5_fmi.model.kinematics import three_axis_ik_c
+from og5_fmi.model.names import (
+    EFFORTS,
+    ENERGIES,
+    JOINT_MOTION,
+    MASS_DIAGONAL,
+    TASK_MOTION,
+    TOOL_FORCE,
+)
 from og5_fmi.model.ops import MATH
 
 __all__ = ["DESCRIPTION", "JOINT_INPUTS", "JOINT_OUTPUTS", "MODEL_IDENTIFIER", "build_joint",
@@ -37,9 +45,9 @@ __all__ = ["DESCRIPTION", "JOINT_INPUTS", "JOINT_OUTPUTS", "MODEL_IDENTIFIER", "
 MODEL_IDENTIFIER = "Og5InverseDynamicsJoint"
 
 #: Inputs: (name, unit, description), the joint motion then the tool force.
-JOINT_INPUTS = contract.OUTPUTS[:15] + contract.INPUTS[18:]
+JOINT_INPUTS = contract.variables(JOINT_MOTION + TOOL_FORCE)
 #: Outputs: efforts, energies, power, mass-matrix diagonal, then the task motion.
-JOINT_OUTPUTS = contract.OUTPUTS[15:] + contract.INPUTS[:18]
+JOINT_OUTPUTS = contract.variables(EFFORTS + ENERGIES + MASS_DIAGONAL + TASK_MOTION)
 
 DESCRIPTION = ("Orthoglide 5-axis inverse dynamics in joint space (og5-fmi), native C: joint "
                "motion and tool force in; actuator forces/torques, energies, power, "

@@ -28,6 +28,7 @@ from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.native import NativeSpec, build_native_fmu
 from og5_fmi.fmi.source_files import source_file
+from og5_fmi.model.names import JOINT_MOTION, TASK_MOTION
 
 __all__ = ["DESCRIPTION", "MODEL_IDENTIFIER", "TRAJECTORY_NATIVE_OUTPUTS",
            "TRAJECTORY_NATIVE_PARAMETERS", "build_trajectory_native", "default_trajectory",
@@ -58,9 +59,7 @@ def _check_variables() -> None:
     names = [n for n, _, _ in TRAJECTORY_NATIVE_PARAMETERS]
     if TRAJECTORY_NATIVE_PARAMETERS[:-1] != contract.TRAJECTORY_PARAMETERS or names[-1] != "L":
         raise Og5Error("Og5TrajectoryNative: its parameters differ from Og5Trajectory's + L")
-    task = tuple(n for n, _, _ in contract.INPUTS[:18])
-    joints = tuple(n for n, _, _ in contract.OUTPUTS[:15])
-    if tuple(n for n, _, _ in TRAJECTORY_NATIVE_OUTPUTS) != task + joints:
+    if TRAJECTORY_NATIVE_OUTPUTS != contract.variables(TASK_MOTION + JOINT_MOTION):
         raise Og5Error("Og5TrajectoryNative: its outputs differ from the task motion and "
                        "the joint reference of Og5InverseDynamics")
 

@@ -11,7 +11,16 @@ from types import SimpleNamespace
 from typing import Any, NamedTuple
 
 from og5_fmi.model.kinematics import leg_ik_c, wrist_ik_c
-from og5_fmi.model.names import EFFORTS, JOINTS, WRIST_BODIES
+from og5_fmi.model.names import (
+    EFFORTS,
+    ENERGIES,
+    JOINT_MOTION,
+    JOINTS,
+    MASS_DIAGONAL,
+    TASK_MOTION,
+    TOOL_FORCE,
+    WRIST_BODIES,
+)
 from og5_fmi.model.ops import Vec, add, cross, dot, scale, sub
 
 __all__ = [
@@ -53,19 +62,10 @@ def coulomb_sign(x: Any, ops: SimpleNamespace, eps: float = COULOMB_SPEED) -> An
 
 
 #: Input names of the model (task space), in order.
-INPUT_NAMES: tuple[str, ...] = (
-    "p_x", "p_y", "p_z", "dp_x", "dp_y", "dp_z", "ddp_x", "ddp_y", "ddp_z",
-    "v_x", "v_y", "v_z", "dv_x", "dv_y", "dv_z", "ddv_x", "ddv_y", "ddv_z",
-    "f_tool_x", "f_tool_y", "f_tool_z",
-)
+INPUT_NAMES: tuple[str, ...] = TASK_MOTION + TOOL_FORCE
 
 #: Output names of the model, in order.
-OUTPUT_NAMES: tuple[str, ...] = (
-    ("rho_1", "rho_2", "rho_3", "drho_1", "drho_2", "drho_3", "ddrho_1", "ddrho_2", "ddrho_3",
-     "theta_1", "theta_2", "dtheta_1", "dtheta_2", "ddtheta_1", "ddtheta_2")
-    + EFFORTS
-    + ("E_kin", "E_pot", "P_mech", "M_11", "M_22", "M_33", "M_44", "M_55")
-)
+OUTPUT_NAMES: tuple[str, ...] = JOINT_MOTION + EFFORTS + ENERGIES + MASS_DIAGONAL
 
 
 # ============================================================== component-level model

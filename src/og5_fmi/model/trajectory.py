@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from types import SimpleNamespace
 
 from og5_fmi.model.kinematics import three_axis_ik_c, wrist_ik_c
+from og5_fmi.model.names import JOINT_MOTION, TASK_MOTION
 
 __all__ = [
     "JOINT_REFERENCE_NAMES", "KIND_CODES", "LAW_CODES", "OUTPUT_NAMES", "PARAM_NAMES",
@@ -51,18 +52,14 @@ KIND_CODES = {"traj1": 1, "traj2": 2}
 LAW_CODES = {"constant": 0, "smooth": 1}
 """Numeric codes of the motion laws (parameter ``law``)."""
 
-_AXES = ("x", "y", "z")
 
-#: Task motion: P, its rate and acceleration, tool axis v and its derivatives (the motion
-#: inputs of Og5InverseDynamics, in their order).
-TASK_NAMES: tuple[str, ...] = tuple(
-    f"{pre}{q}_{a}" for q in ("p", "v") for pre in ("", "d", "dd") for a in _AXES)
-
-#: Joint reference: the prismatic joints, then the wrist actuators (the joint outputs of
+#: Task motion (:data:`og5_fmi.model.names.TASK_MOTION`: the motion inputs of
 #: Og5InverseDynamics, in their order).
-JOINT_REFERENCE_NAMES: tuple[str, ...] = (
-    tuple(f"{pre}rho_{i}" for pre in ("", "d", "dd") for i in (1, 2, 3))
-    + tuple(f"{pre}theta_{i}" for pre in ("", "d", "dd") for i in (1, 2)))
+TASK_NAMES: tuple[str, ...] = TASK_MOTION
+
+#: Joint reference (:data:`og5_fmi.model.names.JOINT_MOTION`: the joint outputs of
+#: Og5InverseDynamics, in their order).
+JOINT_REFERENCE_NAMES: tuple[str, ...] = JOINT_MOTION
 
 #: Outputs of :func:`trajectory_c`: the task motion, then the joint reference.
 OUTPUT_NAMES: tuple[str, ...] = TASK_NAMES + JOINT_REFERENCE_NAMES

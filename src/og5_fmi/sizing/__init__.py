@@ -6,7 +6,7 @@ and RMS torque, speed, the bus-voltage envelope, the inertia ratio, the winding 
 and, for harmonic-drive actuators, the gear limits (:func:`size_axis`); :func:`select_motor`
 picks the smallest suitable candidate and :func:`search_ratio` scans transmission ratios.
 Around the motor: ball-screw critical speed, DN, buckling and L10 life and the holding brake
-(:mod:`~og5_fmi.sizing.mechanics`), harmonic-drive life (:mod:`~og5_fmi.sizing.gear_life`),
+(:mod:`~og5_fmi.sizing.mechanics`), harmonic-drive life (:mod:`~og5_fmi.sizing.gear`),
 their data (:mod:`~og5_fmi.sizing.mechanics_data`, ``data/mechanics.toml``) and the best
 lead or gear ratio per candidate motor (:mod:`~og5_fmi.sizing.transmission`).
 Modules: :mod:`~og5_fmi.sizing.duty`, :mod:`~og5_fmi.sizing.checks`,
@@ -61,21 +61,21 @@ from og5_fmi.sizing.duty import (
 )
 from og5_fmi.sizing.duty_definition import Duty, duty_cycles
 from og5_fmi.sizing.gear import (
+    GEAR_AVERAGE_INPUT_SPEED,
+    GEAR_LIFE,
+    GearLifeRating,
+    GearVariants,
+    check_gear_average_input_speed,
     check_gear_input_speed,
+    check_gear_life,
     check_gear_mean_torque,
     check_gear_momentary_peak,
     check_gear_repeated_peak,
     cube_mean_torque,
-)
-from og5_fmi.sizing.gear_life import (
-    GEAR_AVERAGE_INPUT_SPEED,
-    GEAR_LIFE,
-    GearLifeRating,
-    check_gear_average_input_speed,
-    check_gear_life,
     gear_life,
+    variant_brake,
+    variant_motors,
 )
-from og5_fmi.sizing.gear_variants import GearVariants, variant_brake, variant_motors
 from og5_fmi.sizing.mechanics import (
     END_FIXITY,
     HOLDING_BRAKE,

@@ -69,7 +69,7 @@ from og5_fmi.sizing.duty import DutyCycle, SizingError, rms
 __all__ = [
     "CHECK_NAMES", "DEFAULT_INERTIA_RATIO_LIMIT", "GEAR_INPUT_SPEED", "GEAR_MEAN_TORQUE",
     "GEAR_MOMENTARY_PEAK", "GEAR_REPEATED_PEAK", "INERTIA_RATIO", "MAX_SPEED", "OK_RTOL",
-    "PEAK_TORQUE", "RMS_TORQUE", "THERMAL", "VOLTAGE", "Check", "check_inertia_ratio",
+    "PEAK_TORQUE", "RMS_TORQUE", "THERMAL", "VOLTAGE", "Check", "at_time", "check_inertia_ratio",
     "check_max_speed", "check_peak_torque", "check_rms_torque", "check_voltage",
     "voltage_torque_limit", "winding_voltage",
 ]
@@ -163,7 +163,8 @@ class Check:
 
 
 
-def _where(t: np.ndarray, i: int) -> str:
+def at_time(t: np.ndarray, i: int) -> str:
+    """``"t = 0.0123 s"``: the time of sample ``i`` of ``t`` [s], for a check's detail."""
     return f"t = {float(t[i]):.6g} s"
 
 
@@ -176,7 +177,7 @@ def check_peak_torque(cycle: DutyCycle, motor: Motor, allowed: float = 100.0) ->
     what = ("peak torque" if lim == motor.peak_torque
             else f"k_t x {motor.drive.name} peak current")
     return Check.make(PEAK_TORQUE, v, lim, "N.m",
-                      f"max |motor torque| at {_where(s['t'], i)} vs {what}",
+                      f"max |motor torque| at {at_time(s['t'], i)} vs {what}",
                       allowed, cycle.name)
 
 
@@ -194,7 +195,7 @@ def check_max_speed(cycle: DutyCycle, motor: Motor, allowed: float = 100.0) -> C
     i = int(np.argmax(np.abs(cycle.speed)))
     v = abs(float(cycle.speed[i]))
     return Check.make(MAX_SPEED, v, motor.max_speed, "rad/s",
-                      f"max |motor speed| at {_where(cycle.t, i)} vs motor max speed",
+                      f"max |motor speed| at {at_time(cycle.t, i)} vs motor max speed",
                       allowed, cycle.name)
 
 
@@ -241,7 +242,7 @@ def check_voltage(cycle: DutyCycle, motor: Motor, allowed: float = 100.0,
     t_lim = float(voltage_torque_limit(w, motor))
     mode = "signed" if regenerative else "4-quadrant"
     return Check.make(VOLTAGE, float(u[i]), motor.voltage_limit, "V",
-                      f"{mode} line-to-line peak voltage demand at {_where(s['t'], i)}: "
+                      f"{mode} line-to-line peak voltage demand at {at_time(s['t'], i)}: "
                       f"omega = {w:.5g} rad/s, T = {tq:.5g} N.m (motoring |T| <= "
                       f"{t_lim:.5g} N.m there) vs m U_dc,min", allowed, cycle.name)
 

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,7 +55,7 @@ from og5_fmi.model.drive import efficiency_factor
 from og5_fmi.model.ops import NUMPY
 
 __all__ = ["DEFAULT_TRANSITION_SPEED", "DutyCycle", "SizingError", "concatenate",
-           "motor_duty", "motor_torque", "require_finite", "rms"]
+           "cycle_sequence", "mean_speed", "motor_duty", "motor_torque", "require_finite", "rms"]
 
 #: Motor-side speed band of the efficiency law when the transmission does not give one: the
 #: drive's default (:attr:`og5_fmi.drive.model.Transmission.transition_speed`) [rad/s].
@@ -418,3 +418,18 @@ def rms(t: np.ndarray, x: np.ndarray) -> float | np.ndarray:
     out = np.sqrt(np.sum(h * (a * a + a * b + b * b), axis=-1) / 3.0 / float(t[-1] - t[0]))
     return float(out) if np.ndim(out) == 0 else out
 
+
+def cycle_sequence(cycles: DutyCycle | Iterable[DutyCycle]) -> DutyCycle:
+    """The normal (not momentary) cycles joined back to back, for the life checks."""
+    cycles = [cycles] if isinstance(cycles, DutyCycle) else list(cycles)
+    normal = [c for c in cycles if not c.momentary]
+    if not normal:
+        raise SizingError("life check: no normal (non-momentary) duty cycle")
+    if len(normal) == 1:
+        return normal[0]
+    return concatenate(normal, name="+".join(c.name for c in normal))
+
+
+def mean_speed(t: np.ndarray, speed: np.ndarray) -> float:
+    """Mean ``|speed|`` over ``[t[0], t[-1]]`` (trapezoid, as the cube means) [rad/s]."""
+    return float(np.trapezoid(np.abs(speed), t)) / float(t[-1] - t[0])

@@ -35,15 +35,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from og5_fmi.sizing.checks import Check, _where
-from og5_fmi.sizing.duty import DutyCycle, SizingError, concatenate, require_finite
+from og5_fmi.sizing.checks import Check, at_time
+from og5_fmi.sizing.duty import (
+    DutyCycle,
+    SizingError,
+    cycle_sequence,
+    mean_speed,
+    require_finite,
+)
 from og5_fmi.sizing.gear import cube_mean_torque
 
 __all__ = ["END_FIXITY", "HOLDING_BRAKE", "MECHANICS_CHECK_NAMES", "NUT_RETURNS",
            "PRELOAD_LOSS_RATIO", "SCREW_BUCKLING",
            "SCREW_CRITICAL_SPEED", "SCREW_DN", "SCREW_LIFE", "ScrewMechanics",
            "check_holding_brake", "check_screw_buckling", "check_screw_critical_speed",
-           "check_screw_dn", "check_screw_life", "cycle_sequence", "mean_speed",
+           "check_screw_dn", "check_screw_life",
            "preloaded_axial_load", "screw_checks", "screw_speed_limit"]
 
 SCREW_CRITICAL_SPEED = "screw_critical_speed"
@@ -51,7 +57,7 @@ SCREW_DN = "screw_dn"
 SCREW_BUCKLING = "screw_buckling"
 SCREW_LIFE = "screw_life"
 HOLDING_BRAKE = "holding_brake"
-#: Mechanics check names (gear life: :data:`og5_fmi.sizing.gear_life.GEAR_LIFE`).
+#: Mechanics check names (gear life: :data:`og5_fmi.sizing.gear.GEAR_LIFE`).
 MECHANICS_CHECK_NAMES = (SCREW_CRITICAL_SPEED, SCREW_DN, SCREW_BUCKLING, SCREW_LIFE,
                          HOLDING_BRAKE)
 
@@ -206,7 +212,7 @@ def check_screw_critical_speed(cycle: DutyCycle, screw: ScrewMechanics) -> Check
     """``max |n|`` of the screw [rad/s] vs its critical speed (direct drive: motor speed)."""
     n, i = _peak(cycle, "speed")
     return Check.make(SCREW_CRITICAL_SPEED, n, screw.critical_speed, "rad/s",
-                      f"max |screw speed| {n * _RPM:.5g} rpm at {_where(cycle.samples()['t'], i)}"
+                      f"max |screw speed| {n * _RPM:.5g} rpm at {at_time(cycle.samples()['t'], i)}"
                       f" vs critical speed {screw.critical_speed * _RPM:.5g} rpm "
                       f"({screw.end_fixity}, L_c = {screw.free_length:.4g} m, "
                       f"d_r = {screw.root_diameter * 1e3:.4g} mm; f_c = 0.8 x the first "
@@ -221,7 +227,7 @@ def check_screw_dn(cycle: DutyCycle, screw: ScrewMechanics) -> Check:
     dn = 1e3 * screw.nominal_diameter * n * _RPM
     return Check.make(SCREW_DN, dn, screw.dn_limit, "mm.rpm",
                       f"d0 = {screw.nominal_diameter * 1e3:.4g} mm x {n * _RPM:.5g} rpm at "
-                      f"{_where(cycle.samples()['t'], i)} vs DN limit of the "
+                      f"{at_time(cycle.samples()['t'], i)} vs DN limit of the "
                       f"{screw.nut_return + ' ' if screw.nut_return else ''}ball return",
                       100.0, cycle.name)
 
@@ -230,25 +236,9 @@ def check_screw_buckling(cycle: DutyCycle, screw: ScrewMechanics) -> Check:
     """``max |F|`` axial force [N] (the joint effort) vs the Euler buckling load."""
     f, i = _peak(cycle, "joint_effort")
     return Check.make(SCREW_BUCKLING, f, screw.buckling_load, "N",
-                      f"max |axial force| at {_where(cycle.samples()['t'], i)} vs Euler load "
+                      f"max |axial force| at {at_time(cycle.samples()['t'], i)} vs Euler load "
                       f"({screw.end_fixity}, L_c = {screw.free_length:.4g} m)",
                       screw.buckling_max_utilisation, cycle.name)
-
-
-def cycle_sequence(cycles: DutyCycle | Iterable[DutyCycle]) -> DutyCycle:
-    """The normal (not momentary) cycles joined back to back, for the life checks."""
-    cycles = [cycles] if isinstance(cycles, DutyCycle) else list(cycles)
-    normal = [c for c in cycles if not c.momentary]
-    if not normal:
-        raise SizingError("life check: no normal (non-momentary) duty cycle")
-    if len(normal) == 1:
-        return normal[0]
-    return concatenate(normal, name="+".join(c.name for c in normal))
-
-
-def mean_speed(t: np.ndarray, speed: np.ndarray) -> float:
-    """Mean ``|speed|`` over ``[t[0], t[-1]]`` (trapezoid, as the cube means) [rad/s]."""
-    return float(np.trapezoid(np.abs(speed), t)) / float(t[-1] - t[0])
 
 
 def check_screw_life(cycles: DutyCycle | Iterable[DutyCycle], screw: ScrewMechanics,

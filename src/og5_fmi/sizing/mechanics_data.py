@@ -21,8 +21,7 @@ from og5_fmi.errors import ParameterError
 from og5_fmi.paths import package_file
 from og5_fmi.schema import REQUIRED, Field, Schema, check_keys, read_toml
 from og5_fmi.sizing.duty import SizingError
-from og5_fmi.sizing.gear_life import GearLifeRating
-from og5_fmi.sizing.gear_variants import GearVariants
+from og5_fmi.sizing.gear import GearLifeRating, GearVariants
 from og5_fmi.sizing.mechanics import END_FIXITY, NUT_RETURNS, ScrewMechanics
 
 __all__ = ["Mechanics", "default_mechanics_file", "load_mechanics", "mechanics_from_dict"]

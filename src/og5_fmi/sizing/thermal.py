@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from og5_fmi.analysis.catalog import Motor
-from og5_fmi.sizing.checks import THERMAL, Check, _where
+from og5_fmi.sizing.checks import THERMAL, Check, at_time
 from og5_fmi.sizing.duty import DutyCycle, SizingError, require_finite
 
 __all__ = ["BLOCK_FRACTION", "COPPER_ALPHA", "COPPER_REFERENCE_TEMPERATURE",
@@ -469,7 +469,7 @@ def check_thermal(cycle: DutyCycle, motor: Motor, allowed: float = 100.0) -> Che
     est = " (thermal data estimated from the ratings)" if m.estimated else ""
     return Check.make(THERMAL, float(r.winding[i] - m.ambient), m.allowed_rise, "K",
                       f"hot-spot winding {r.winding[i] - 273.15:.1f} C (housing "
-                      f"{r.housing[i] - 273.15:.1f} C) at {_where(r.t, i)}, {r.state}, "
+                      f"{r.housing[i] - 273.15:.1f} C) at {at_time(r.t, i)}, {r.state}, "
                       f"ambient {m.ambient - 273.15:g} C, max {m.max_winding - 273.15:g} C, "
                       f"two-node model, tau_w {m.winding_time_constant:.3g} s, tau_h "
                       f"{m.housing_time_constant:.3g} s{est}", allowed, cycle.name, cycle.label)

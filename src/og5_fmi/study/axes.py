@@ -31,9 +31,9 @@ from og5_fmi.sizing import (
 from og5_fmi.sizing.duty_definition import duty_cycles
 from og5_fmi.study.prepare import Prepared
 
-__all__ = ["axis_duty_cycles", "axis_sizing", "candidate_cycles", "closed_loop_cycles",
-           "failure_drivers", "families", "select_axes", "sequence_cycle", "size_axes",
-           "transmission"]
+__all__ = ["axis_duty_cycles", "axis_sizing", "candidate_cycles", "case_cycles",
+           "closed_loop_cycles", "failure_drivers", "families", "select_axes", "sequence_cycle",
+           "size_axes", "transmission"]
 
 
 def transmission(catalog: Catalog, motor: Motor, axis: int):
@@ -41,7 +41,7 @@ def transmission(catalog: Catalog, motor: Motor, axis: int):
     return catalog.ball_screw if axis < 3 else motor.gear
 
 
-def _cycles(results: Mapping[str, CosimResult], axis: int, dwell: float) -> list[DutyCycle]:
+def case_cycles(results: Mapping[str, CosimResult], axis: int, dwell: float) -> list[DutyCycle]:
     """The closed-loop duty cycle of joint ``axis`` in every case."""
     return [DutyCycle(r.t, r.axis(axis, "motor_speed"), r.axis(axis, "motor_torque"),
                       joint_speed=r.axis(axis, "dq"), joint_effort=r.axis(axis, "load_effort"),
@@ -63,13 +63,13 @@ def axis_duty_cycles(results: Mapping[str, CosimResult], axis: int, dwell: float
     """The closed-loop duty cycles of joint ``axis`` that the averaging checks (RMS torque,
     S1 RMS point, thermal, drive continuous current, gear mean torque) are made on, each
     labelled with what it averages over (:func:`og5_fmi.sizing.duty.duty_cycles`)."""
-    return duty_cycles(_cycles(results, axis, dwell), duty)
+    return duty_cycles(case_cycles(results, axis, dwell), duty)
 
 
 def sequence_cycle(results: Mapping[str, CosimResult], axis: int, dwell: float) -> DutyCycle:
     """The closed-loop cycles of joint ``axis`` back to back, each with its dwell (the mix
     with every weight 1; the checks use :func:`axis_duty_cycles`)."""
-    cycles = _cycles(results, axis, dwell)
+    cycles = case_cycles(results, axis, dwell)
     return concatenate(cycles, name="+".join(c.name for c in cycles))
 
 
@@ -80,7 +80,7 @@ def axis_sizing(results: Mapping[str, CosimResult], axis: int, motor: Motor,
     every check on the motor torque and speed, RMS and thermal over ``duty`` (default
     continuous: each case repeated with ``dwell`` [s], the worst), the inertia ratio with
     the lumped load inertia [kg | kg.m2]."""
-    return size_axis(_cycles(results, axis, dwell), motor,
+    return size_axis(case_cycles(results, axis, dwell), motor,
                      transmission=transmission(catalog, motor, axis), load_inertia=lumped,
                      margins=margins, regenerative=True,
                      duty=duty if duty is not None else Duty())
@@ -122,7 +122,7 @@ def closed_loop_cycles(results: Mapping[str, CosimResult], axis: int,
     sizing's own cycles); with a mix ``duty`` the mix sequence (whose peaks are the cases'
     peaks) instead of the cases, so that peak and RMS checks of the drive and the envelope
     see the one duty."""
-    return _with_duty(_cycles(results, axis, dwell), duty)
+    return _with_duty(case_cycles(results, axis, dwell), duty)
 
 
 def _select(results, axis: int, candidates: Sequence[Motor], catalog: Catalog, lumped: float,

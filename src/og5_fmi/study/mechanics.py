@@ -54,7 +54,7 @@ from og5_fmi.sizing.estop import (
     StopAxis,
     check_brake_stopping,
 )
-from og5_fmi.study.axes import _cycles, families
+from og5_fmi.study.axes import case_cycles, families
 from og5_fmi.study.prepare import Prepared
 
 __all__ = ["AxisMechanics", "StudyMechanics", "axis_mechanics", "case_loads", "check_sources",
@@ -252,7 +252,7 @@ def axis_mechanics(prep: Prepared, results, axis: int, motor: Motor, mech: Mecha
     ratio = (catalog or prep.catalog).ball_screw.ratio if axis < 3 else motor.gear.ratio
     stop = _stop(prep, results, axis, load_inertia)
     checks = tuple(_extra(mech, load, axis, where=where, stop=stop, duty=prep.config.duty)(
-        motor, ratio, _cycles(results, axis, dwell)))
+        motor, ratio, case_cycles(results, axis, dwell)))
     return AxisMechanics(motor, checks, {c.name: check_sources(c.name, mech, motor)
                                          for c in checks})
 
