@@ -56,7 +56,8 @@ def release_guard_at_exit(resources: str, model_identifier: str) -> bool:
     """
     if not sys.platform.startswith("linux") or not _python_started_the_process():
         return False
-    binary = os.path.join(os.path.dirname(os.path.abspath(resources)), "binaries", "linux64",
+    # realpath: the shim may pass the folder as /proc/self/fd/<n> (og5_pythonfmu_shim.c)
+    binary = os.path.join(os.path.dirname(os.path.realpath(resources)), "binaries", "linux64",
                           f"{model_identifier}.so")
     try:  # RTLD_NOLOAD: the copy the host loaded, never a second one
         lib = ctypes.CDLL(binary, mode=os.RTLD_NOLOAD | os.RTLD_LAZY)
