@@ -30,13 +30,22 @@ script defines alive): the scripts therefore only import their class, so re-runn
 creates nothing. ``findClass`` also releases the script module's dictionary, a reference it
 never took, once per instantiation: :func:`hold_module_dict` takes that reference. And each
 instantiation inserts the resources folder into ``sys.path`` again: the repeats are removed.
+
+And pythonfmu's ``clearLogBuffer`` takes a reference to each log message's ``msg``,
+``category`` and ``status`` and never releases it: every log line leaked its text (about
+200 bytes; a refused step logs one). Categories are therefore shared constants (a
+reference more to a constant costs nothing), and :class:`LeakedTexts` gives back the one
+reference pythonfmu kept to each text, once the message is consumed and only when the
+reference count shows exactly that one (a pythonfmu that releases it is left alone).
 """
 
 from __future__ import annotations
 
+import ctypes
 import json
 import math
 import sys
+import weakref
 from abc import abstractmethod
 from typing import Any
 
@@ -47,7 +56,7 @@ from pythonfmu.variables import Boolean, Integer, Real, String
 from og5_fmi.fmi.pythonfmu_exit import release_guard_at_exit
 from og5_fmi.version import __version__
 
-__all__ = ["GuardedSlave", "hold_module_dict"]
+__all__ = ["GuardedSlave", "LeakedTexts", "hold_module_dict"]
 
 #: The FMI 2.0 co-simulation phases of an instance, in order.
 INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED = range(4)
@@ -66,6 +75,56 @@ def hold_module_dict(namespace: dict) -> None:
     ``findClass`` releases on every instantiation (call it from the script's top level,
     which pythonfmu runs once per instantiation, with ``globals()``)."""
     _HELD.append(namespace)
+
+
+#: The category of a message by status (pythonfmu's rule), as shared constants.
+_CATEGORIES = {int(s): f"logStatus{s.name.capitalize()}" for s in Fmi2Status}
+_CATEGORIES = {k: v if v in Fmi2Slave.log_categories else "logAll"
+               for k, v in _CATEGORIES.items()}
+
+
+class LeakedTexts:
+    """The texts of the log messages an instance queued for pythonfmu, until the reference
+    pythonfmu 0.7's ``clearLogBuffer`` keeps to each is given back (see the module
+    docstring).
+
+    Each text is a private copy (no other holder), so once its message object is gone the
+    references left are this list's and, with the defect, pythonfmu's: exactly one more
+    than this list's means pythonfmu kept it, and only then is one released.
+    """
+
+    _decref = None
+
+    def __init__(self):
+        self._texts: list[tuple[weakref.ref, str]] = []
+
+    def add(self, message: Any, text: str) -> None:
+        """Follow ``text``, the private copy in ``message`` (a queued ``LogMsg``)."""
+        self._texts.append((weakref.ref(message), text))
+
+    def release(self) -> None:
+        """Give back pythonfmu's reference to each text whose message was consumed."""
+        if not self._texts:
+            return
+        if LeakedTexts._decref is None:
+            fn = ctypes.pythonapi.Py_DecRef
+            fn.argtypes, fn.restype = [ctypes.py_object], None
+            LeakedTexts._decref = fn
+        keep = []
+        for entry in self._texts:
+            if entry[0]() is not None:  # not consumed yet
+                keep.append(entry)
+            elif sys.getrefcount(entry[1]) == 3:  # this list, pythonfmu's, the argument
+                LeakedTexts._decref(entry[1])
+        self._texts = keep
+
+    @staticmethod
+    def private_copy(text: str) -> str | None:
+        """A new string object equal to ``text``, or None where Python may share one (the
+        empty and one-character strings are cached)."""
+        if len(text) < 2:
+            return None
+        return text.encode("utf-8", "surrogatepass").decode("utf-8", "surrogatepass")
 
 
 def _invalid_state(reason: str) -> dict[str, str]:
@@ -90,6 +149,7 @@ class GuardedSlave(Fmi2Slave):
         self._phase = INSTANTIATED
         self._time = 0.0
         self._refused: str | None = None  # the last refused call, for the next doStep
+        self._leaked = LeakedTexts()
 
     @property
     def state_tag(self) -> str:
@@ -107,6 +167,18 @@ class GuardedSlave(Fmi2Slave):
                 first = False
 
     # ---------------------------------------------------------------- reporting
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """pythonfmu's ``Fmi2Slave.log`` without its per-message leak (module docstring):
+        a constant category, a private copy of the text that is released later."""
+        self._leaked.release()
+        text = str(msg)
+        copy = LeakedTexts.private_copy(text)
+        super().log(copy if copy is not None else text, status,
+                    category if category is not None else _CATEGORIES.get(int(status),
+                                                                           "logAll"))
+        if copy is not None:
+            self._leaked.add(self.log_queue[-1], copy)
+
     def _log_error(self, text: str) -> None:
         self.log(text, Fmi2Status.error)
 
