@@ -275,22 +275,43 @@ Og5Status og5_core_no_variables(Og5Core *c, const char *fn, size_t nvr, const ch
 
 /* ------------------------------------------------------------------ co-simulation */
 
+/* A stateful model (OG5_NSTATE > 0) steps on from where its state is: the communication
+ * point must be the instance's time (the end of its last good step, the start time, or
+ * the time of a restored FMU state) up to the rounding of a master's t + h. A stateless
+ * model's outputs are a function of the inputs, the parameters and t (the trajectory
+ * FMUs: of t alone), so it steps from any communication point (a master may go back
+ * without saving a state). */
+static int continues(double last, double t, double h)
+{
+    return OG5_NSTATE == 0 || fabs(t - last) <= 1e-9 * fmax(fabs(last), h);
+}
+
 Og5Status og5_core_do_step(Og5Core *c, const char *fn, double t, double h)
 {
     char r1[32], r2[32];
+    const double last = c->d.time; /* the last good communication point */
     if (!isfinite(t) || !isfinite(h) || !(h > 0)) { /* a caller mistake: nothing changes */
         og5_core_log(c, OG5_ERROR, "%s: communication point %s s and step size %s s must be "
                      "finite and the step size > 0", fn, og5_repr(t, r1), og5_repr(h, r2));
         return OG5_ERROR;
     }
+    if (!continues(last, t, h)) {
+        og5_core_log(c, OG5_ERROR, "%s: communication point %s s does not continue the "
+                     "state at %s s (restore an FMU state to step from another time)", fn,
+                     og5_repr(t, r1), og5_repr(last, r2));
+        return OG5_ERROR;
+    }
     /* feed-through outputs belong to the inputs set for this communication point */
     c->d.time = t;
-    if (c->dirty && !og5_core_evaluate(c, OG5_ERROR))
+    if (c->dirty && !og5_core_evaluate(c, OG5_ERROR)) {
+        c->d.time = last; /* the time stays the last good communication point */
         return OG5_ERROR;
+    }
     Og5Saved b;
     save_values(c, &b);
     if (checked(c, og5_model_step(t, h, c->d.v, c->d.s, c->w, c->msg, sizeof c->msg), &b)) {
         og5_core_report(c, OG5_ERROR);
+        c->d.time = last;
         return OG5_ERROR;
     }
     c->d.time = t + h;
