@@ -6,14 +6,26 @@ log message (status, category, text), resolves value references by name and expo
 FMI calls the co-simulation master needs. FMI call failures raise
 :class:`FmuCallError` with the FMU's status and its last log messages, and so does a call
 that returns OK but logs an error (how a pythonfmu FMU refuses a call).
+
+Threads: instances may live and step in several threads at once. Two things fmpy does
+process-wide are kept from them: fmpy changes the working directory while it loads an FMU's
+binary (``fmpy.fmi1._FMU.__init__``; two loads at once can leave the process in the other
+one's, possibly deleted, folder) and pythonfmu puts the resources folder on ``sys.path``
+while it instantiates; both happen here under one lock (:data:`LOAD_LOCK`). fmpy's logger
+proxy keeps ONE logger for the process (the last registered, e.g. by ``simulate_fmu`` with
+a logger, freed when it returns): og5_fmi formats its messages through a private copy of
+that proxy library, so neither can take the other's messages or call a freed logger.
 """
 
 from __future__ import annotations
 
+import atexit
 import itertools
+import os
 import shutil
 import sys
 import tempfile
+import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,8 +33,12 @@ from pathlib import Path
 from og5_fmi.errors import Og5Error
 
 __all__ = [
-    'FmuCallError', 'FmuInstance', 'LogRecord', 'log_callbacks'
+    'FmuCallError', 'FmuInstance', 'LOAD_LOCK', 'LogRecord', 'log_callbacks'
 ]
+
+#: Held while an FMU's binary is loaded and instantiated (see the module docstring): fmpy
+#: changes the process's working directory meanwhile, pythonfmu its ``sys.path``.
+LOAD_LOCK = threading.RLock()
 
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
@@ -44,6 +60,32 @@ class LogRecord:
 _SINKS: dict[int, Callable[[LogRecord], None]] = {}
 _KEYS = itertools.count(1)
 _DISPATCHER: list = []  # the one ctypes logger, created on first use
+_PROXY: list = []  # og5_fmi's own addLoggerProxy (None: fmpy's shared one), on first use
+
+
+def _private_proxy():
+    """``addLoggerProxy`` of a private copy of fmpy's logging library (its own logger
+    slot), or None where it cannot be copied or loaded."""
+    import ctypes
+
+    from fmpy.logging import logging as shared
+
+    try:
+        tmp = tempfile.mkdtemp(prefix="og5_log_")
+        copy = os.path.join(tmp, "og5_" + os.path.basename(shared._name))
+        shutil.copyfile(shared._name, copy)
+        lib = ctypes.CDLL(copy)
+    except OSError:
+        return None
+    finally:  # Linux keeps the loaded copy mapped; Windows removes it at exit
+        if sys.platform == "win32":
+            atexit.register(shutil.rmtree, tmp, True)
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
+    fn = lib.addLoggerProxy
+    fn.argtypes, fn.restype = [ctypes.c_void_p], None
+    fn.og5_library = lib  # keep it loaded
+    return fn
 
 
 def _dispatch(env, instance, status, category, message) -> None:
@@ -87,8 +129,10 @@ def log_callbacks(sink: Callable[[LogRecord], None]):
         fmi2CallbackLoggerTYPE,
     )
 
-    if not _DISPATCHER:
-        _DISPATCHER.append(fmi2CallbackLoggerTYPE(_dispatch))
+    with LOAD_LOCK:
+        if not _DISPATCHER:
+            _DISPATCHER.append(fmi2CallbackLoggerTYPE(_dispatch))
+            _PROXY.append(_private_proxy())
     registration = _SinkRegistration(sink)
     cb = fmi2CallbackFunctions()
     cb.logger = _DISPATCHER[0]
@@ -100,7 +144,7 @@ def log_callbacks(sink: Callable[[LogRecord], None]):
 
         from fmpy.logging import addLoggerProxy
 
-        addLoggerProxy(byref(cb))  # formats the variadic C message for Python
+        (_PROXY[0] or addLoggerProxy)(byref(cb))  # formats the variadic C message
     except Exception:  # noqa: BLE001 - without the proxy, messages arrive unformatted
         pass
     return cb, registration
@@ -154,25 +198,35 @@ class FmuInstance:
         from fmpy.fmi2 import FMU2Slave
         from fmpy.fmi3 import FMU3Slave
 
-        self.path = Path(path)
+        self.path = Path(path).absolute()  # (fmpy changes the working directory)
         if not self.path.exists():
             raise Og5Error(f"FMU not found: {self.path} (build it with `og5 build-fmu`)")
         self.model_description = read_model_description(str(self.path))
         self.name = self.model_description.modelName
         self._own_dir = unzip_dir is None
-        self.unzip_dir = Path(unzip_dir) if unzip_dir else Path(
+        self.unzip_dir = Path(unzip_dir).absolute() if unzip_dir else Path(
             extract(str(self.path), tempfile.mkdtemp(prefix="og5_fmu_")))
         self.vr = {v.name: v.valueReference for v in self.model_description.modelVariables}
         self.types = {v.name: v.type for v in self.model_description.modelVariables}
         self.log: list[LogRecord] = []
         #: FMI 3.0 FMU (calls fmi3SetFloat64 ... where FMI 2.0 calls fmi2SetReal ...)
         self.fmi3 = self.model_description.fmiVersion.startswith("3")
-        slave = FMU3Slave if self.fmi3 else FMU2Slave
-        self._fmu = slave(guid=self.model_description.guid,
-                              unzipDirectory=str(self.unzip_dir),
-                              modelIdentifier=self.model_description.coSimulation.modelIdentifier,
-                              instanceName=instance_name)
         self._callbacks = self._make_callbacks()
+        with LOAD_LOCK:
+            self._load(FMU3Slave if self.fmi3 else FMU2Slave, instance_name)
+        self._freed = False
+        try:
+            self._initialize(start_values, start_time)
+        except BaseException:  # the caller gets no instance to free: free it here
+            self.free()
+            raise
+
+    def _load(self, slave, instance_name: str) -> None:
+        """Load the binary and instantiate (under :data:`LOAD_LOCK`)."""
+        self._fmu = slave(guid=self.model_description.guid,
+                          unzipDirectory=str(self.unzip_dir),
+                          modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+                          instanceName=instance_name)
         # A pythonfmu FMU puts its resources folder on sys.path when it loads; that folder
         # carries a copy of og5_fmi, which would then shadow the installed package for
         # later imports and for child processes (multiprocessing, Dask workers).
@@ -184,12 +238,6 @@ class FmuInstance:
                 self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         finally:
             sys.path[:] = saved_path
-        self._freed = False
-        try:
-            self._initialize(start_values, start_time)
-        except BaseException:  # the caller gets no instance to free: free it here
-            self.free()
-            raise
 
     def _initialize(self, start_values: dict | None, start_time: float) -> None:
         """Setup experiment, set start values in initialization mode, leave it."""
