@@ -252,8 +252,13 @@ def test_every_win64_binary_equals_linux64_on_random_inputs(hosts, fmus, tmp_pat
         linux, win = both(pair, rows, tmp_path / name, layout=(ins, out0, nout))
         assert_same_run(linux, win)
         status, lines = linux[1], linux[2]
-        assert status[0] == 0 and status[-1] == 0, name  # the start values are valid
+        assert status[0] == 0, name  # the start values are valid
         assert status[-2] >= 2 and "is not finite" in "\n".join(lines), (name, lines)
+        if name.startswith("Og5Drive"):  # stateful: the host moves on past the refused
+            # step, which leaves the drive's state behind: refused, naming the time
+            assert status[-1] == 3 and "does not continue the state" in lines[-2], lines
+        else:
+            assert status[-1] == 0, name
 
 
 def test_win64_equals_linux64_on_random_trajectories_and_parameters(hosts, tmp_path):
@@ -358,6 +363,7 @@ def test_pythonfmu_shim_forwards_and_refuses_under_wine(hosts, fmus, tmp_path):
     ident, guid = model_identifier(fmus[name])
     fmu = tmp_path / "fmu"
     (fmu / "resources").mkdir(parents=True)
+    (fmu / "resources" / "slavemodule.txt").write_text("x")  # (the shim checks it is there)
     binary = compile_shim(ident, guid, WIN64, fmu / "binaries" / "win64")
     shutil.copyfile(win_host.binary, binary.with_name(inner_name(ident, ".dll")))
     shim = CHost(win_host.command, binary, guid, env=win_host.env, windows=True)
