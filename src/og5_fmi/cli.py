@@ -15,7 +15,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from og5_fmi.analysis.sampling import DEFAULT_SAMPLES, MAX_SAMPLES
-from og5_fmi.analysis.trajectory import PAPER_CASES
+from og5_fmi.analysis.trajectory import (
+    DEFAULT_ACCEL,
+    DEFAULT_JERK,
+    PAPER_CASES,
+    PAPER_RADIUS,
+    PAPER_SPEED,
+)
 from og5_fmi.errors import Og5Error
 
 # The commands import their library when run: `og5 -h` and `og5 table1` stay light.
@@ -26,16 +32,18 @@ def _add_trajectory_args(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--case", default="traj1-phi90",
                     help=f"paper case ({', '.join(PAPER_CASES)}) or 'traj1'/'traj2' for a "
                          "custom path set by --phi/--gamma (default traj1-phi90)")
-    ap.add_argument("--radius", type=float, default=0.2, help="path radius R [m] (0.2)")
-    ap.add_argument("--speed", type=float, default=1.0, help="path speed V [m/s] (1.0)")
+    ap.add_argument("--radius", type=float, default=PAPER_RADIUS,
+                    help=f"path radius R [m] ({PAPER_RADIUS:g})")
+    ap.add_argument("--speed", type=float, default=PAPER_SPEED,
+                    help=f"path speed V [m/s] ({PAPER_SPEED:g})")
     ap.add_argument("--phi", type=float, default=90.0, help="Traj I plane angle [deg] (90)")
     ap.add_argument("--gamma", type=float, default=45.0, help="Traj II tool angle [deg] (45)")
     ap.add_argument("--law", choices=("constant", "smooth"), default="constant",
                     help="motion law: the paper's constant speed, or jerk-limited ramps")
-    ap.add_argument("--accel", type=float, default=10.0,
-                    help="smooth law: path acceleration limit [m/s2] (10)")
-    ap.add_argument("--jerk", type=float, default=200.0,
-                    help="smooth law: path jerk limit [m/s3] (200)")
+    ap.add_argument("--accel", type=float, default=DEFAULT_ACCEL,
+                    help=f"smooth law: path acceleration limit [m/s2] ({DEFAULT_ACCEL:g})")
+    ap.add_argument("--jerk", type=float, default=DEFAULT_JERK,
+                    help=f"smooth law: path jerk limit [m/s3] ({DEFAULT_JERK:g})")
     ap.add_argument("--samples", type=int, default=2001, help="samples over the path (2001)")
     ap.add_argument("--params", default=None, help="machine parameter TOML (default: the "
                                                    "package's data/orthoglide5.toml)")
@@ -75,10 +83,10 @@ def cmd_table1(args) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    same = args.radius == 0.2 and args.speed == 1.0
+    same = args.radius == PAPER_RADIUS and args.speed == PAPER_SPEED
     print(format_table1(rows, PAPER_TABLE_I if same else {}))
     if not same:
-        print("(paper values apply to R = 0.2 m, V = 1 m/s only)")
+        print(f"(paper values apply to R = {PAPER_RADIUS:g} m, V = {PAPER_SPEED:g} m/s only)")
     return 0
 
 
@@ -305,7 +313,8 @@ def add_feed_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--reserve", type=float, default=0.1,
                    help="share of every limit kept free in the optimisation (0.1); raised by "
                         "0.05 while the closed loop fails a check, up to 0.5")
-    p.add_argument("--radius", type=float, default=0.2, help="paper case: R [m] (0.2)")
+    p.add_argument("--radius", type=float, default=PAPER_RADIUS,
+                   help=f"paper case: R [m] ({PAPER_RADIUS:g})")
     p.add_argument("--jerk", type=float, default=None, metavar="J",
                    help="limit the profile's path jerk to J [m/s3] (default: none)")
     p.add_argument("--f-tool", default="0,0,0", metavar="FX,FY,FZ",
@@ -341,13 +350,17 @@ def add_cosim_parser(subparsers) -> argparse.ArgumentParser:
                    help="path centre offset from the cube centre [m] (0,0,0)")
     p.add_argument("--rotation-deg", type=float, default=0.0, metavar="B",
                    help="rotation of the path about the vertical [deg] (0)")
-    p.add_argument("--radius", type=float, default=0.2, help="path radius R [m] (0.2)")
-    p.add_argument("--speed", type=float, default=1.0, help="path speed V [m/s] (1.0)")
+    p.add_argument("--radius", type=float, default=PAPER_RADIUS,
+                    help=f"path radius R [m] ({PAPER_RADIUS:g})")
+    p.add_argument("--speed", type=float, default=PAPER_SPEED,
+                    help=f"path speed V [m/s] ({PAPER_SPEED:g})")
     p.add_argument("--law", choices=("constant", "smooth"), default="smooth",
                    help="motion law (default smooth: the constant law's speed jumps at the "
                         "ends are steps no drive follows)")
-    p.add_argument("--accel", type=float, default=10.0, help="smooth law: [m/s2] (10)")
-    p.add_argument("--jerk", type=float, default=200.0, help="smooth law: [m/s3] (200)")
+    p.add_argument("--accel", type=float, default=DEFAULT_ACCEL,
+                   help=f"smooth law: [m/s2] ({DEFAULT_ACCEL:g})")
+    p.add_argument("--jerk", type=float, default=DEFAULT_JERK,
+                   help=f"smooth law: [m/s3] ({DEFAULT_JERK:g})")
     p.add_argument("--dt", type=float, default=1e-3, help="communication step [s] (0.001)")
     p.add_argument("--params", default=None, help="machine parameter TOML")
     p.add_argument("--out", default=None, metavar="run.csv",
@@ -362,8 +375,10 @@ def build_parser() -> argparse.ArgumentParser:
                                  "inverse dynamics, FMUs, drives and motor sizing.")
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("table1", help="the paper's Table I, reproduced beside the paper's")
-    p.add_argument("--radius", type=float, default=0.2, help="path radius R [m] (0.2)")
-    p.add_argument("--speed", type=float, default=1.0, help="path speed V [m/s] (1.0)")
+    p.add_argument("--radius", type=float, default=PAPER_RADIUS,
+                    help=f"path radius R [m] ({PAPER_RADIUS:g})")
+    p.add_argument("--speed", type=float, default=PAPER_SPEED,
+                    help=f"path speed V [m/s] ({PAPER_SPEED:g})")
     p.add_argument("--samples", type=int, default=20001, help="samples per path (20001)")
     p.add_argument("--json", action="store_true", help="print JSON, one object per case")
     p.add_argument("--params", default=None, help="machine parameter TOML")

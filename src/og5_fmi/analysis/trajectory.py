@@ -43,8 +43,17 @@ from og5_fmi.model.trajectory import (
     traj2_path_c,
 )
 
-__all__ = ["CASE_NAMES", "CUBE_CENTRE", "PAPER_CASES", "SMOOTH", "MotionLaw", "Profile",
-           "TaskSamples", "Trajectory", "case_trajectory", "paper_case"]
+__all__ = ["CASE_NAMES", "CUBE_CENTRE", "DEFAULT_ACCEL", "DEFAULT_JERK", "PAPER_CASES",
+           "PAPER_RADIUS", "PAPER_SPEED", "SMOOTH", "MotionLaw", "Profile", "TaskSamples",
+           "Trajectory", "case_trajectory", "paper_case"]
+
+#: The paper's path radius R [m] and path speed V [m/s] (its Table I): every path's default.
+PAPER_RADIUS = 0.2
+PAPER_SPEED = 1.0
+#: The smooth law's default path acceleration [m/s2] and jerk [m/s3] limits (estimates: a
+#: 0.1 s ramp to 1 m/s with 50 ms jerk phases, well inside the machine's drives).
+DEFAULT_ACCEL = 10.0
+DEFAULT_JERK = 200.0
 
 PAPER_CASES = ("traj1-phi90", "traj1-phi45", "traj2-gamma45")
 """Names of the paper's three test cases (Table I rows)."""
@@ -125,8 +134,8 @@ class MotionLaw:
     """
 
     kind: Literal["constant", "smooth"] = "constant"
-    accel: float = 10.0
-    jerk: float = 200.0
+    accel: float = DEFAULT_ACCEL
+    jerk: float = DEFAULT_JERK
     dwell_start: float = 0.0
     dwell_end: float = 0.0
 
@@ -238,8 +247,8 @@ class Trajectory:
     """
 
     kind: Literal["traj1", "traj2"] = "traj1"
-    radius: float = 0.2
-    speed: float = 1.0
+    radius: float = PAPER_RADIUS
+    speed: float = PAPER_SPEED
     phi: float = math.pi / 2
     gamma: float = math.pi / 4
     delta_start: float = math.pi / 6
@@ -339,7 +348,7 @@ class Trajectory:
         return [float(x) for a in (s.p, s.dp, s.ddp, s.v, s.dv, s.ddv) for x in a[0]]
 
 
-def paper_case(name: str, radius: float = 0.2, speed: float = 1.0,
+def paper_case(name: str, radius: float = PAPER_RADIUS, speed: float = PAPER_SPEED,
                law: MotionLaw | None = None,
                centre: tuple[float, float, float] | None = None) -> Trajectory:
     """One of the paper's test cases by name (see :data:`PAPER_CASES`).
@@ -367,10 +376,11 @@ def paper_case(name: str, radius: float = 0.2, speed: float = 1.0,
     raise TrajectoryError(f"unknown case {name!r}; known: {', '.join(PAPER_CASES)}")
 
 
-def case_trajectory(case: str, *, radius: float = 0.2, speed: float = 1.0,
+def case_trajectory(case: str, *, radius: float = PAPER_RADIUS, speed: float = PAPER_SPEED,
                     phi_deg: float = 90.0, gamma_deg: float = 45.0,
-                    law: Literal["constant", "smooth"] = "constant", accel: float = 10.0,
-                    jerk: float = 200.0, dwell_start: float = 0.0,
+                    law: Literal["constant", "smooth"] = "constant",
+                    accel: float = DEFAULT_ACCEL, jerk: float = DEFAULT_JERK,
+                    dwell_start: float = 0.0,
                     centre: tuple[float, float, float] | None = None,
                     option: str = "case") -> Trajectory:
     """The trajectory of a case description, as a person writes it (angles in degrees).

@@ -49,7 +49,7 @@ from og5_fmi.version import __version__
 
 __all__ = ["FMI3_HEADERS", "FMI3_SHELL_SOURCES", "FMI_HEADERS", "LOG_CATEGORIES",
            "NativeSpec", "SHELL_CORE_SOURCES", "SHELL_SOURCES", "Variable", "build_native_fmu",
-           "c_array", "c_double", "contract_header", "fmi_identifier", "fmu_sources",
+           "c_array", "c_double", "contract_header", "fmi_identifier", "fmpy_c_code", "fmu_sources",
            "guid_of", "library_suffix", "model_description", "platform_binaries",
            "platform_tag", "shell_c_files"]
 
@@ -141,7 +141,8 @@ class NativeSpec:
         return self.inputs + self.outputs + self.parameters
 
 
-def _fmpy_c_code() -> Path:
+def fmpy_c_code() -> Path:
+    """The folder of fmpy's FMI headers (``fmpy/c-code``), which the FMUs are built against."""
     import fmpy
 
     return Path(fmpy.__file__).resolve().parent / "c-code"
@@ -232,7 +233,7 @@ def fmu_sources(spec: NativeSpec, replace: Mapping[str, str] | None = None,
                           f"og5-fmi:{identifier}:{digest.hexdigest()}"))
     files["og5_contract.h"] = contract_header(spec, guid)
     for name in headers:
-        files[name] = (_fmpy_c_code() / name).read_text()
+        files[name] = (fmpy_c_code() / name).read_text()
     return dict(sorted(files.items()))
 
 

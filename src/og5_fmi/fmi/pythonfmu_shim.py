@@ -23,7 +23,7 @@ from pathlib import Path
 from og5_fmi.codegen.compile import WIN64, CrossTarget, compile_shared
 from og5_fmi.errors import Og5Error
 from og5_fmi.files import atomic_write_bytes
-from og5_fmi.fmi.native import FMI_HEADERS, _fmpy_c_code, platform_tag
+from og5_fmi.fmi.native import FMI_HEADERS, fmpy_c_code, platform_tag
 from og5_fmi.fmi.source_files import source_file
 
 __all__ = ["SHIM_SOURCE", "add_shim", "compile_shim", "inner_name", "shim_platforms"]
@@ -64,7 +64,7 @@ def compile_shim(identifier: str, guid: str, target: CrossTarget | None, dest: P
                        "letters, digits, braces and hyphens")
     suffix = target.suffix if target is not None else ".so"
     sources = {SHIM_SOURCE: source_file(SHIM_SOURCE).read_text()}
-    sources.update({h: (_fmpy_c_code() / h).read_text() for h in FMI_HEADERS})  # native.py's
+    sources.update({h: (fmpy_c_code() / h).read_text() for h in FMI_HEADERS})  # native.py's
     flags = (f'-DOG5_GUID="{guid}"', f'-DOG5_INNER="{inner_name(identifier, suffix)}"')
     if target is None:
         flags += ("-ldl", "-lpthread")

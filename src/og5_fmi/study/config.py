@@ -17,7 +17,16 @@ from og5_fmi.analysis.params import Machine
 from og5_fmi.analysis.rapid import RAPID, RapidMove, cube_corners, rapid_speed
 from og5_fmi.analysis.sampling import DEFAULT_SAMPLES, MAX_SAMPLES, UNCERTAINTY_SCHEMA
 from og5_fmi.analysis.toolpath import ToolPath
-from og5_fmi.analysis.trajectory import PAPER_CASES, MotionLaw, Trajectory, case_trajectory
+from og5_fmi.analysis.trajectory import (
+    DEFAULT_ACCEL,
+    DEFAULT_JERK,
+    PAPER_CASES,
+    PAPER_RADIUS,
+    PAPER_SPEED,
+    MotionLaw,
+    Trajectory,
+    case_trajectory,
+)
 from og5_fmi.errors import Og5Error
 from og5_fmi.schema import (
     MAX_CASES,
@@ -71,13 +80,13 @@ class CaseConfig:
     csv: str | None = None
     gcode: str | None = None
     feed: str = "programmed"
-    radius: float = 0.2
-    speed: float = 1.0
+    radius: float = PAPER_RADIUS
+    speed: float = PAPER_SPEED
     phi_deg: float = 90.0
     gamma_deg: float = 45.0
     law: str = "smooth"
-    accel: float = 10.0
-    jerk: float = 200.0
+    accel: float = DEFAULT_ACCEL
+    jerk: float = DEFAULT_JERK
     dwell_start: float = 0.0
     f_tool: tuple[float, float, float] = (0.0, 0.0, 0.0)
     start: tuple[float, float, float] | None = None

@@ -19,6 +19,7 @@ from typing import Any
 from og5_fmi.analysis.feed import FeedError, FeedProfile, optimal_feed, timed_toolpath
 from og5_fmi.analysis.feed_path import TaskPath
 from og5_fmi.analysis.toolpath import ToolPath
+from og5_fmi.analysis.trajectory import PAPER_RADIUS
 from og5_fmi.cosim import CosimError
 from og5_fmi.files import atomic_write_text
 from og5_fmi.study.config import CaseConfig, StudyConfig, default_config
@@ -63,7 +64,7 @@ class FeedResult:
 
 
 def feed_path(case: str | None = None, csv: str | Path | None = None,
-              gcode: str | Path | None = None, radius: float = 0.2,
+              gcode: str | Path | None = None, radius: float = PAPER_RADIUS,
               params: str | Path | None = None) -> TaskPath:
     """The path ``og5 feed`` is asked about (exactly one of ``case``, ``csv``, ``gcode``): a
     paper case's geometry at ``radius`` [m], a CSV tool path (its timing dropped) or an NC

@@ -26,7 +26,16 @@ import numpy as np
 from og5_fmi.analysis.catalog import default_catalog_file
 from og5_fmi.analysis.params import Machine, default_machine_file
 from og5_fmi.analysis.sampling import UNCERTAINTY_SCHEMA
-from og5_fmi.analysis.trajectory import PAPER_CASES, MotionLaw, Trajectory, paper_case
+from og5_fmi.analysis.trajectory import (
+    DEFAULT_ACCEL,
+    DEFAULT_JERK,
+    PAPER_CASES,
+    PAPER_RADIUS,
+    PAPER_SPEED,
+    MotionLaw,
+    Trajectory,
+    paper_case,
+)
 from og5_fmi.schema import (
     MAX_PATH_SAMPLES,
     MAX_SWEEP_POINTS,
@@ -273,11 +282,11 @@ class SweepConfig:
     """
 
     case: str = "traj2-gamma45"
-    radius: float = 0.2
-    speed: float = 1.0
+    radius: float = PAPER_RADIUS
+    speed: float = PAPER_SPEED
     law: str = "constant"
-    accel: float = 10.0
-    jerk: float = 200.0
+    accel: float = DEFAULT_ACCEL
+    jerk: float = DEFAULT_JERK
     n_samples: int = 2000
     mode: str = "grid"
     x: tuple[float, ...] = (0.0,)

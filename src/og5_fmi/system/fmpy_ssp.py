@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from og5_fmi.fmi.instance import log_callbacks
+from og5_fmi.fmi.instance import LOAD_LOCK, log_callbacks
 from og5_fmi.system.package import read_parameter_sets
 from og5_fmi.system.runs import MasterError, MasterRun, step_count
 from og5_fmi.system.ssp_input import experiment
@@ -58,13 +58,15 @@ def _seeded_simulate(captured: dict) -> Callable:
 
     def slave(**kw):
         """fmpy's FMU2Slave, instantiated with a logger that keeps the messages."""
-        fmu = sim.FMU2Slave(**kw)
+        with LOAD_LOCK:  # fmpy changes the working directory while it loads (threads)
+            fmu = sim.FMU2Slave(**kw)
         plain = fmu.instantiate
 
         def instantiate(visible=False, callbacks=None, loggingOn=False):
             fmu.og5_callbacks = log_callbacks(
                 lambda r: log.append(f"{kw.get('instanceName')}: {r.message}"))
-            plain(visible, fmu.og5_callbacks[0], loggingOn)
+            with LOAD_LOCK:
+                plain(visible, fmu.og5_callbacks[0], loggingOn)
 
         fmu.instantiate = instantiate
         return fmu
