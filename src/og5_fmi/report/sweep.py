@@ -17,11 +17,12 @@ from og5_fmi.files import atomic_write_text
 from og5_fmi.plotting import pyplot, save_figure
 from og5_fmi.report.text import console_text, plot_text
 from og5_fmi.sweep.config import SweepConfig
-from og5_fmi.sweep.pareto import best_row, eligible_rows, front_rows
+from og5_fmi.sweep.pareto import best_row, eligible_rows, flat_objectives, front_rows
 from og5_fmi.sweep.runner import SweepRun
 
-__all__ = ["UNIFORM_RTOL", "colour_limits", "heatmap_figure", "objective_label",
-           "pareto_figure", "sweep_summary", "write_sweep"]
+__all__ = ["UNIFORM_RTOL", "colour_limits", "eligible_label", "heatmap_figure",
+           "objective_label", "pareto_figure", "sweep_summary", "write_sweep"]
+
 
 
 def objective_label(name: str) -> str:
@@ -47,24 +48,53 @@ def objective_label(name: str) -> str:
     return f"{name} [{unit}]"
 
 
+def eligible_label(cfg: SweepConfig) -> str:
+    """What the points that count are called: "sized" when the config requires sized
+    points (max utilisation <= 100 %), else "feasible"."""
+    return "sized" if cfg.pareto_require_sized else "feasible"
+
+
+def _flat_note(flat: dict[str, float]) -> str:
+    return "; ".join(f"{objective_label(o)} flat at {v:.6g}" for o, v in flat.items())
+
+
 def pareto_figure(rows, cfg: SweepConfig):
-    """Pairwise scatter of the Pareto objectives; the front highlighted."""
+    """Pairwise scatter of the Pareto objectives that vary; the front highlighted. Flat
+    objectives (:func:`flat_objectives`) are named in the title, not drawn; with one varying
+    objective its values are drawn against their rank."""
     plt = pyplot()
     el = eligible_rows(rows, cfg)
     front = front_rows(rows, cfg)
-    objs = cfg.pareto
-    pairs = list(itertools.combinations(objs, 2)) or [(objs[0], objs[0])]
-    fig, axes = plt.subplots(1, len(pairs), figsize=(4.5 * len(pairs), 4), squeeze=False)
-    for ax, (a, b) in zip(axes[0], pairs, strict=True):
-        ax.scatter([r[a] for r in el], [r[b] for r in el], s=8, c="0.6", label="feasible")
+    flat = flat_objectives(rows, cfg)
+    objs = [o for o in cfg.pareto if o not in flat]
+    pairs = list(itertools.combinations(objs, 2)) or [(o, None) for o in objs[:1]]
+    fig, axes = plt.subplots(1, max(1, len(pairs)), figsize=(4.5 * max(1, len(pairs)), 4),
+                             squeeze=False)
+    label = eligible_label(cfg)
+    for ax, (a, b) in zip(axes[0][:len(pairs)], pairs, strict=True):
+        def ys(rs, a=a, b=b):
+            return [r[b] for r in rs] if b else list(range(len(rs)))
+        ranked = sorted(el, key=lambda r: r[a])
+        ax.scatter([r[a] for r in ranked], ys(ranked), s=8, c="0.6", label=label)
         fs = sorted(front, key=lambda r: r[a])
-        ax.plot([r[a] for r in fs], [r[b] for r in fs], "o", c="C3", ms=4, label="Pareto front")
+        ax.plot([r[a] for r in fs], [r[b] for r in fs] if b else
+                [ranked.index(r) for r in fs], "o", c="C3", ms=4, label="Pareto front")
         ax.set_xlabel(objective_label(a))
-        ax.set_ylabel(objective_label(b))
+        ax.set_ylabel(objective_label(b) if b else f"rank among the {label} points")
         ax.grid(True, alpha=0.3)
-    axes[0][0].legend(fontsize=8)
-    fig.suptitle(f"{plot_text(cfg.case)}: {len(el)} feasible of {len(rows)} points, "
-                 f"{len(front)} on the front")
+    if not pairs:
+        axes[0][0].text(0.5, 0.5, "every objective is flat:\n" + _flat_note(flat)
+                        .replace("; ", "\n"), ha="center", va="center",
+                        transform=axes[0][0].transAxes)
+        axes[0][0].set_axis_off()
+    else:
+        axes[0][0].legend(fontsize=8)
+    n_ok = sum(1 for r in rows if r["feasible"])
+    counts = (f"{len(el)} sized of {n_ok} feasible points ({len(rows)} in all)"
+              if cfg.pareto_require_sized else f"{n_ok} feasible of {len(rows)} points")
+    note = f"\n{_flat_note(flat)} (not drawn)" if flat and pairs else ""
+    fig.suptitle(f"{plot_text(cfg.case)}: {counts}, {len(front)} on the front{note}",
+                 fontsize=10)
     return fig
 
 
@@ -225,14 +255,21 @@ def write_sweep(run: SweepRun, cfg: SweepConfig, out: str | os.PathLike) -> dict
     """Pareto plot, heat maps per objective, best point and front as JSON (atomic writes)."""
     out = Path(out)
     rows = run.rows
+    flat = flat_objectives(rows, cfg)
     paths = {"pareto": save_figure(pareto_figure(rows, cfg), out / "pareto.png")}
     for obj in dict.fromkeys((*cfg.pareto, cfg.best)):
-        paths[f"heatmap_{obj}"] = save_figure(heatmap_figure(rows, cfg, obj),
-                                              out / f"heatmap_{obj}.png")
+        stale = out / f"heatmap_{obj}.png"
+        if obj in flat:  # said in best.json and the console; a one-colour map says nothing
+            if stale.is_file() and not stale.is_symlink():
+                stale.unlink()  # an earlier run's map of it would contradict this one
+            continue
+        paths[f"heatmap_{obj}"] = save_figure(heatmap_figure(rows, cfg, obj), stale)
     best = best_row(rows, cfg)
     summary = {
         "objective": cfg.best, "best": best,
         "n_points": len(rows), "n_feasible": sum(1 for r in rows if r["feasible"]),
+        "n_eligible": len(eligible_rows(rows, cfg)), "eligible": eligible_label(cfg),
+        "flat_objectives": flat,
         "pareto_objectives": list(cfg.pareto), "pareto_front": front_rows(rows, cfg),
         "config": json.loads(cfg.to_json()),
     }
@@ -252,7 +289,13 @@ def sweep_summary(run: SweepRun, cfg: SweepConfig) -> tuple[str, bool]:
     """
     n_ok = sum(1 for r in run.rows if r["feasible"])
     lines = [f"{run.n_points} points ({run.n_skipped} already stored, {run.n_new} evaluated "
-             f"in {run.seconds:.2f} s), {n_ok} feasible; store {run.store}"]
+             f"in {run.seconds:.2f} s), {n_ok} feasible"
+             + (f", {len(eligible_rows(run.rows, cfg))} sized" if cfg.pareto_require_sized
+                else "") + f"; store {run.store}"]
+    flat = flat_objectives(run.rows, cfg)
+    if flat:
+        lines.append(f"flat over the {eligible_label(cfg)} points (no heat map; no point "
+                     f"better than another): {_flat_note(flat)}")
     best = best_row(run.rows, cfg)
     if best is None:
         what = ("no feasible point sized (max utilisation <= 100 %, require_sized)"

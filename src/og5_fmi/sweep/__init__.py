@@ -35,7 +35,14 @@ from og5_fmi.sweep.config import (
 )
 from og5_fmi.sweep.evaluate import axis_utilisation, evaluate_chunk, evaluate_point, load_context
 from og5_fmi.sweep.loop import loop_metrics, loop_values, point_spec
-from og5_fmi.sweep.pareto import best_row, eligible_rows, front_rows, pareto_front, pareto_ranks
+from og5_fmi.sweep.pareto import (
+    best_row,
+    eligible_rows,
+    flat_objectives,
+    front_rows,
+    pareto_front,
+    pareto_ranks,
+)
 from og5_fmi.sweep.point import PlacedPath, design_motors, placement_samples, utilisation
 from og5_fmi.sweep.runner import SweepRun, run_sweep
 from og5_fmi.sweep.security import dask_security
@@ -47,7 +54,8 @@ __all__ = [
     "STORE_NAME", "UTIL_COLUMNS", "PlacedPath", "RunOptions", "SweepConfig", "SweepError",
     "SweepRun", "SweepStore", "axis_utilisation", "best_row", "config_differences",
     "dask_security", "design_motors", "eligible_rows", "evaluate_chunk", "evaluate_point",
-    "front_rows", "load_context", "loop_metrics", "loop_values", "pareto_front", "pareto_ranks",
+    "flat_objectives", "front_rows", "load_context", "loop_metrics", "loop_values",
+    "pareto_front", "pareto_ranks",
     "placement_samples", "point_config", "point_spec", "read_sweep_file", "run_point",
     "run_sweep", "sweep_columns", "utilisation",
 ]

@@ -8,7 +8,15 @@ import numpy as np
 
 from og5_fmi.sweep.config import SweepConfig, SweepError
 
-__all__ = ["best_row", "eligible_rows", "front_rows", "pareto_front", "pareto_ranks"]
+__all__ = ["FLAT_RTOL", "best_row", "eligible_rows", "flat_objectives", "front_rows",
+           "pareto_front", "pareto_ranks"]
+
+#: An objective whose spread over the eligible points is below this fraction of its
+#: magnitude (or 1e-12 absolute) is flat: no point beats another by more than 1e-4 of the
+#: value (a utilisation that a placement cannot change, e.g. the wrist's speed on a path
+#: the wrist follows the same way everywhere). A flat objective takes no part in the
+#: front (its rounding would decide dominance) and is said, not plotted.
+FLAT_RTOL = 1e-4
 
 
 def pareto_front(values: np.ndarray) -> np.ndarray:
@@ -70,12 +78,31 @@ def eligible_rows(rows: Sequence[Mapping], cfg: SweepConfig) -> list[dict]:
     return out
 
 
+def flat_objectives(rows: Sequence[Mapping], cfg: SweepConfig) -> dict[str, float]:
+    """The Pareto and best objectives that are flat over the eligible points
+    (:data:`FLAT_RTOL`), each with its median value; empty without eligible points."""
+    el = eligible_rows(rows, cfg)
+    out = {}
+    for obj in dict.fromkeys((*cfg.pareto, cfg.best)):
+        vals = np.asarray([r[obj] for r in el if r[obj] is not None], dtype=float)
+        if vals.size:
+            lo, hi = float(vals.min()), float(vals.max())
+            if hi - lo <= max(FLAT_RTOL * max(abs(lo), abs(hi)), 1e-12):
+                out[obj] = float(np.median(vals))
+    return out
+
+
 def front_rows(rows: Sequence[Mapping], cfg: SweepConfig) -> list[dict]:
-    """The stored points on the Pareto front of ``cfg.pareto`` (feasible points only)."""
+    """The stored points on the Pareto front of ``cfg.pareto`` (eligible points only; flat
+    objectives, :func:`flat_objectives`, take no part; all flat: every point is on it)."""
     el = eligible_rows(rows, cfg)
     if not el:
         return []
-    vals = np.array([[r[o] for o in cfg.pareto] for r in el])
+    flat = flat_objectives(rows, cfg)
+    objs = [o for o in cfg.pareto if o not in flat]
+    if not objs:
+        return el
+    vals = np.array([[r[o] for o in objs] for r in el])
     return [r for r, m in zip(el, pareto_front(vals), strict=True) if m]
 
 
