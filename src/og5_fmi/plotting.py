@@ -10,19 +10,25 @@ from pathlib import Path
 from og5_fmi.files import atomic_write_bytes
 
 __all__ = [
-    'pyplot', 'save_figure'
+    'figure_bytes', 'pyplot', 'save_figure'
 ]
+
+
+def figure_bytes(fig, fmt: str = "png", dpi: int = 100) -> bytes:
+    """A matplotlib figure rendered in ``fmt`` (then closed): what :func:`save_figure`
+    writes."""
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
 
 
 def save_figure(fig, path: str | os.PathLike, dpi: int = 100) -> Path:
     """Save a matplotlib figure atomically (format from the suffix) and close it."""
-    import matplotlib.pyplot as plt
-
     path = Path(path)
-    buf = io.BytesIO()
-    fig.savefig(buf, format=path.suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
+    return atomic_write_bytes(path, figure_bytes(fig, path.suffix.lstrip(".") or "png", dpi))
 
 
 def pyplot():

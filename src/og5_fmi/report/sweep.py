@@ -1,6 +1,8 @@
 """Figures and files of a sweep: Pareto scatter, heat maps per objective, ``best.json``.
 
-:func:`write_sweep` writes them (atomically) for a :class:`~og5_fmi.sweep.runner.SweepRun`.
+:func:`write_sweep` writes them (atomically) for a :class:`~og5_fmi.sweep.runner.SweepRun`;
+on a full disk it stops with one :class:`~og5_fmi.errors.DiskFullError` naming the folder and
+the bytes the files need (the files written before stay as they were, the store is complete).
 """
 
 from __future__ import annotations
@@ -13,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from og5_fmi.files import atomic_write_text
-from og5_fmi.plotting import pyplot, save_figure
+from og5_fmi.errors import DiskFullError
+from og5_fmi.files import atomic_write_bytes, disk_full_guard
+from og5_fmi.plotting import figure_bytes, pyplot
 from og5_fmi.report.text import console_text, plot_text
 from og5_fmi.sweep.config import SweepConfig
 from og5_fmi.sweep.pareto import best_row, eligible_rows, front_rows
@@ -222,13 +225,20 @@ def _extent(xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]
 
 
 def write_sweep(run: SweepRun, cfg: SweepConfig, out: str | os.PathLike) -> dict[str, Path]:
-    """Pareto plot, heat maps per objective, best point and front as JSON (atomic writes)."""
+    """Pareto plot, heat maps per objective, best point and front as JSON (atomic writes,
+    all rendered before the first is written).
+
+    Raises
+    ------
+    DiskFullError
+        No space for them in ``out`` (the message names it, the space free and needed).
+    """
     out = Path(out)
     rows = run.rows
-    paths = {"pareto": save_figure(pareto_figure(rows, cfg), out / "pareto.png")}
+    files = {"pareto": ("pareto.png", figure_bytes(pareto_figure(rows, cfg)))}
     for obj in dict.fromkeys((*cfg.pareto, cfg.best)):
-        paths[f"heatmap_{obj}"] = save_figure(heatmap_figure(rows, cfg, obj),
-                                              out / f"heatmap_{obj}.png")
+        files[f"heatmap_{obj}"] = (f"heatmap_{obj}.png",
+                                   figure_bytes(heatmap_figure(rows, cfg, obj)))
     best = best_row(rows, cfg)
     summary = {
         "objective": cfg.best, "best": best,
@@ -236,8 +246,17 @@ def write_sweep(run: SweepRun, cfg: SweepConfig, out: str | os.PathLike) -> dict
         "pareto_objectives": list(cfg.pareto), "pareto_front": front_rows(rows, cfg),
         "config": json.loads(cfg.to_json()),
     }
-    paths["best"] = atomic_write_text(out / "best.json", json.dumps(summary, indent=2) + "\n")
-    return paths
+    files["best"] = ("best.json", (json.dumps(summary, indent=2) + "\n").encode())
+    try:
+        with disk_full_guard(out, sum(len(data) for _, data in files.values()),
+                             what="the sweep's figures and best.json"):
+            return {key: atomic_write_bytes(out / name, data)
+                    for key, (name, data) in files.items()}
+    except DiskFullError as exc:
+        exc.args = (f"{exc}; the store {run.store} keeps all {len(rows)} points: run the "
+                    "same sweep again when there is space to write them (nothing is "
+                    "evaluated again)",)
+        raise
 
 
 def sweep_summary(run: SweepRun, cfg: SweepConfig) -> tuple[str, bool]:

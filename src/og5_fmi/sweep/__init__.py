@@ -40,11 +40,12 @@ from og5_fmi.sweep.point import PlacedPath, design_motors, placement_samples, ut
 from og5_fmi.sweep.runner import SweepRun, run_sweep
 from og5_fmi.sweep.security import dask_security
 from og5_fmi.sweep.single import point_config, run_point
-from og5_fmi.sweep.store import STORE_NAME, SweepStore
+from og5_fmi.sweep.store import STORE_NAME, StoreAccessError, SweepStore
 
 __all__ = [
     "COLUMNS", "KEY_COLUMNS", "LOOP_COLUMNS", "METRIC_COLUMNS", "OBJECTIVES", "SCHEMA_VERSION",
-    "STORE_NAME", "UTIL_COLUMNS", "PlacedPath", "RunOptions", "SweepConfig", "SweepError",
+    "STORE_NAME", "UTIL_COLUMNS", "PlacedPath", "RunOptions", "StoreAccessError", "SweepConfig",
+    "SweepError",
     "SweepRun", "SweepStore", "axis_utilisation", "best_row", "config_differences",
     "dask_security", "design_motors", "eligible_rows", "evaluate_chunk", "evaluate_point",
     "front_rows", "load_context", "loop_metrics", "loop_values", "pareto_front", "pareto_ranks",

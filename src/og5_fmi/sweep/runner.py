@@ -2,7 +2,9 @@
 
 :func:`run_sweep` evaluates every point of a :class:`~og5_fmi.sweep.config.SweepConfig` not
 yet in the store, in chunks (:func:`~og5_fmi.sweep.evaluate.evaluate_chunk`, a pure function
-of the config JSON and the point indices), and stores each chunk as it completes.
+of the config JSON and the point indices), and stores each chunk as it completes. A sweep
+stopped by a full disk or an I/O error of the store ends in one error that says how many
+points the store keeps: run it again and it evaluates exactly the missing ones.
 """
 
 from __future__ import annotations
@@ -15,10 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from og5_fmi.errors import DiskFullError
 from og5_fmi.processes import terminate_pool, worker_init
 from og5_fmi.sweep.config import RunOptions, SweepConfig
 from og5_fmi.sweep.evaluate import evaluate_chunk, load_context
-from og5_fmi.sweep.store import SweepStore
+from og5_fmi.sweep.store import StoreAccessError, SweepStore
 
 __all__ = ["SweepRun", "run_sweep"]
 
@@ -49,6 +52,14 @@ class SweepRun:
 
 def _chunks(todo: Sequence[int], size: int) -> list[list[int]]:
     return [list(todo[a:a + size]) for a in range(0, len(todo), size)]
+
+
+def _kept(exc: Exception, kept: int, total: int) -> Exception:
+    """``exc`` with what the store keeps appended to its message (same object: its class,
+    exit status and errno stay)."""
+    exc.args = (f"{exc}; the store keeps {kept} of the {total} points: run the same sweep "
+                "again to resume (it evaluates only the missing points)",)
+    return exc
 
 
 def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2,
@@ -82,6 +93,12 @@ def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2
     Returns
     -------
     SweepRun
+
+    Raises
+    ------
+    DiskFullError, StoreAccessError
+        A full disk, the store not writable: the message says how many points the store
+        keeps (a rerun resumes exactly).
     """
     from tqdm.auto import tqdm
 
@@ -114,6 +131,8 @@ def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2
                     take(evaluate_chunk(cfg_json, ch))
             else:
                 _run_local(cfg_json, chunks, take, workers)
+        except (DiskFullError, StoreAccessError) as exc:
+            raise _kept(exc, len(done) + stored[1], config.n_points) from None
         finally:
             bar.close()
         rows = st.rows()
