@@ -182,7 +182,7 @@ def cmd_sweep(args) -> int:
     run = run_sweep(cfg, out / STORE_NAME, scheduler=args.scheduler, security=security,
                     workers=opts.workers if args.workers is None else args.workers,
                     chunk_size=opts.chunk_size if args.chunk_size is None else args.chunk_size,
-                    progress=not args.no_progress)
+                    progress=not args.no_progress, connect_timeout=args.connect_timeout)
     write_sweep(run, cfg, out)
     text, found = sweep_summary(run, cfg)
     print(text)
@@ -196,10 +196,11 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--config", required=True, help="sweep TOML (see examples/sweep.toml)")
     p.add_argument("--out", required=True, help="output folder (store, figures, best.json)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="Dask scheduler address, e.g. tls://host:8786 (default: local "
-                        "processes). Dask exchanges pickled data: whoever controls the "
-                        "scheduler can run code in og5; use tcp:// only on a network you "
-                        "control, tls:// with the --tls-* files elsewhere")
+                   help="Dask scheduler, e.g. tls://host:8786 (default: local processes); "
+                        "whoever controls it can run code in og5: tcp:// only on a network "
+                        "you control, else tls:// with the --tls-* files")
+    p.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
+                   help="seconds to wait for the --scheduler to answer (default 30)")
     p.add_argument("--tls-ca-file", default=None, metavar="PEM",
                    help="tls:// scheduler: CA certificate the cluster's certificates chain to")
     p.add_argument("--tls-cert", default=None, metavar="PEM",

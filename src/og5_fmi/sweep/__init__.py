@@ -12,10 +12,12 @@ metric definitions), :mod:`~og5_fmi.sweep.point` (a point's placement and design
 :mod:`~og5_fmi.sweep.loop` (each point in its own closed loop with ``closed_loop = true``),
 :mod:`~og5_fmi.sweep.single` (``og5 cosim``), :mod:`~og5_fmi.sweep.store` (SQLite, resumable),
 :mod:`~og5_fmi.sweep.runner` (:func:`run_sweep`: processes or Dask),
+:mod:`~og5_fmi.sweep.cluster` (the Dask connection and its failures, one line each),
 :mod:`~og5_fmi.sweep.security` (TLS to the Dask scheduler) and
 :mod:`~og5_fmi.sweep.pareto`. Figures and ``best.json``: :mod:`og5_fmi.report.sweep`.
 """
 
+from og5_fmi.sweep.cluster import ClusterError
 from og5_fmi.sweep.columns import (
     COLUMNS,
     KEY_COLUMNS,
@@ -44,11 +46,11 @@ from og5_fmi.sweep.store import STORE_NAME, StoreAccessError, SweepStore
 
 __all__ = [
     "COLUMNS", "KEY_COLUMNS", "LOOP_COLUMNS", "METRIC_COLUMNS", "OBJECTIVES", "SCHEMA_VERSION",
-    "STORE_NAME", "UTIL_COLUMNS", "PlacedPath", "RunOptions", "StoreAccessError", "SweepConfig",
-    "SweepError",
-    "SweepRun", "SweepStore", "axis_utilisation", "best_row", "config_differences",
-    "dask_security", "design_motors", "eligible_rows", "evaluate_chunk", "evaluate_point",
-    "front_rows", "load_context", "loop_metrics", "loop_values", "pareto_front", "pareto_ranks",
-    "placement_samples", "point_config", "point_spec", "read_sweep_file", "run_point",
-    "run_sweep", "sweep_columns", "utilisation",
+    "STORE_NAME", "UTIL_COLUMNS", "ClusterError", "PlacedPath", "RunOptions",
+    "StoreAccessError", "SweepConfig", "SweepError", "SweepRun", "SweepStore",
+    "axis_utilisation", "best_row", "config_differences", "dask_security", "design_motors",
+    "eligible_rows", "evaluate_chunk", "evaluate_point", "front_rows", "load_context",
+    "loop_metrics", "loop_values", "pareto_front", "pareto_ranks", "placement_samples",
+    "point_config", "point_spec", "read_sweep_file", "run_point", "run_sweep", "sweep_columns",
+    "utilisation",
 ]

@@ -3,13 +3,15 @@
 :func:`run_sweep` evaluates every point of a :class:`~og5_fmi.sweep.config.SweepConfig` not
 yet in the store, in chunks (:func:`~og5_fmi.sweep.evaluate.evaluate_chunk`, a pure function
 of the config JSON and the point indices), and stores each chunk as it completes. A sweep
-stopped by a full disk or an I/O error of the store ends in one error that says how many
-points the store keeps: run it again and it evaluates exactly the missing ones.
+stopped by a full disk, an I/O error of the store or a failing Dask cluster
+(:mod:`~og5_fmi.sweep.cluster`) ends in one error that says how many points the store
+keeps: run it again and it evaluates exactly the missing ones.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -19,7 +21,8 @@ from typing import Any
 
 from og5_fmi.errors import DiskFullError
 from og5_fmi.processes import terminate_pool, worker_init
-from og5_fmi.sweep.config import RunOptions, SweepConfig
+from og5_fmi.sweep.cluster import ClusterError, check_timeout, connect, quiet_logs, run_chunks
+from og5_fmi.sweep.config import RunOptions, SweepConfig, SweepError
 from og5_fmi.sweep.evaluate import evaluate_chunk, load_context
 from og5_fmi.sweep.store import StoreAccessError, SweepStore
 
@@ -64,7 +67,7 @@ def _kept(exc: Exception, kept: int, total: int) -> Exception:
 
 def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2,
               scheduler: str | None = None, client=None, chunk_size: int = 64,
-              progress: bool = True, security=None,
+              progress: bool = True, security=None, connect_timeout: float | None = None,
               on_chunk: Callable[[int, int], None] | None = None) -> SweepRun:
     """Evaluate every point of ``config`` not yet in ``store``.
 
@@ -82,6 +85,9 @@ def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2
     security : distributed.security.Security, optional
         TLS for ``scheduler`` (:func:`og5_fmi.sweep.security.dask_security`). Dask
         exchanges pickled data: whoever controls the scheduler can run code here.
+    connect_timeout : float, optional
+        Seconds to wait for ``scheduler`` to answer (default 30; ``og5 sweep
+        --connect-timeout``).
     chunk_size : int
         Points per task; a task's placements form one numpy batch.
     progress : bool
@@ -96,13 +102,16 @@ def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2
 
     Raises
     ------
-    DiskFullError, StoreAccessError
-        A full disk, the store not writable: the message says how many points the store
-        keeps (a rerun resumes exactly).
+    DiskFullError, StoreAccessError, ClusterError
+        A full disk, the store not writable, the cluster unreachable or failing: the
+        message says how many points the store keeps (a rerun resumes exactly).
     """
     from tqdm.auto import tqdm
 
     RunOptions.checked(workers, chunk_size, config.n_samples)  # before any file or worker
+    if connect_timeout is not None and scheduler is None:
+        raise SweepError("--connect-timeout needs a --scheduler address")
+    check_timeout(connect_timeout)
     cfg_json = config.to_json()
     load_context(cfg_json)  # validate motors, files, trajectory before starting workers
     t0 = time.perf_counter()
@@ -125,13 +134,14 @@ def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2
             if not chunks:
                 pass
             elif client is not None or scheduler is not None:
-                _run_dask(cfg_json, chunks, take, client, scheduler, security)
+                _run_dask(cfg_json, chunks, take, client, scheduler, security,
+                          connect_timeout)
             elif workers == 0:
                 for ch in chunks:
                     take(evaluate_chunk(cfg_json, ch))
             else:
                 _run_local(cfg_json, chunks, take, workers)
-        except (DiskFullError, StoreAccessError) as exc:
+        except (DiskFullError, StoreAccessError, ClusterError) as exc:
             raise _kept(exc, len(done) + stored[1], config.n_points) from None
         finally:
             bar.close()
@@ -155,20 +165,17 @@ def _run_local(cfg_json: str, chunks, take, workers: int) -> None:
     ex.shutdown(wait=True)
 
 
-def _run_dask(cfg_json: str, chunks, take, client, scheduler, security=None) -> None:
-    from dask.distributed import Client, as_completed
-
-    own = client is None
-    if own:
-        client = Client(scheduler, security=security)
-    try:
-        futs = [client.submit(evaluate_chunk, cfg_json, ch, pure=False) for ch in chunks]
+def _run_dask(cfg_json: str, chunks, take, client, scheduler, security=None,
+              timeout: float | None = None) -> None:
+    """The chunks on a Dask cluster: ``client``, or one of og5's own on ``scheduler``
+    (opened and closed here, the ``distributed`` loggers quiet meanwhile)."""
+    if client is not None:
+        run_chunks(client, cfg_json, chunks, take, evaluate_chunk)
+        return
+    with quiet_logs():
+        own = connect(scheduler, security, timeout)
         try:
-            for f in as_completed(futs):
-                take(f.result())
-        except BaseException:
-            client.cancel(futs)
-            raise
-    finally:
-        if own:
-            client.close()
+            run_chunks(own, cfg_json, chunks, take, evaluate_chunk)
+        finally:
+            with contextlib.suppress(Exception):  # the scheduler may be gone
+                own.close(timeout=5)

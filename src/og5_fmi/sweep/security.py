@@ -15,13 +15,38 @@ from pathlib import Path
 
 from og5_fmi.sweep.config import SweepError
 
-__all__ = ["PLAIN_SCHEDULER_WARNING", "dask_security"]
+__all__ = ["PLAIN_SCHEDULER_WARNING", "check_address", "dask_security"]
 
 #: Printed by ``og5 sweep`` for a scheduler address without TLS.
 PLAIN_SCHEDULER_WARNING = (
     "og5: warning: the Dask scheduler {address} is not authenticated or encrypted; whoever "
     "controls it can run code in this process (use a tls:// address with --tls-ca-file, "
     "--tls-cert and --tls-key outside a network you control)")
+
+
+def check_address(address: str) -> str:
+    """``address`` if it is a Dask scheduler address (``tcp://host:port``, ``tls://host:port``,
+    ``host:port`` or another scheme of ``distributed`` but ``inproc``), else
+    :class:`SweepError` naming ``--scheduler``: checked before any warning, file or
+    connection."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import backends
+
+    why = None
+    try:
+        scheme, loc = parse_address(address if "://" in address else f"tcp://{address}")
+        if scheme not in set(backends) - {"inproc"}:
+            why = f"unknown scheme {scheme}://"
+        else:
+            port = parse_host_port(loc)[1]  # host and port required
+            if not 0 < int(port) < 65536:
+                why = f"port {port} is not in 1..65535"
+    except (ValueError, TypeError) as exc:
+        why = " ".join(str(exc).split())
+    if why is not None:
+        raise SweepError(f"--scheduler {address!r} is not a Dask scheduler address ({why}); "
+                         "expected tcp://HOST:PORT or tls://HOST:PORT")
+    return address
 
 
 def _tls_file(value: str | os.PathLike | None, option: str) -> str | None:
@@ -52,9 +77,12 @@ def dask_security(scheduler: str | None, ca_file: str | os.PathLike | None = Non
     Raises
     ------
     SweepError
-        TLS files without a ``tls://`` scheduler, a ``tls://`` scheduler without them, or a
-        file that does not exist (before any connection is made).
+        ``scheduler`` is not an address (:func:`check_address`), TLS files without a
+        ``tls://`` scheduler, a ``tls://`` scheduler without them, or a file that does not
+        exist (before any connection is made).
     """
+    if scheduler is not None:
+        check_address(scheduler)
     given = [n for n, v in (("--tls-ca-file", ca_file), ("--tls-cert", cert),
                             ("--tls-key", key)) if v is not None]
     tls = scheduler is not None and scheduler.startswith("tls://")
