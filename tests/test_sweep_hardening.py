@@ -296,20 +296,50 @@ def dask_logs_seen():
     logger.removeHandler(handler)
 
 
+#: A LocalCluster (one worker thread) in a process of its own until its stdin closes: the
+#: test process holds only og5's client, so every log line there would be og5's.
+CLUSTER = """
+import sys
+from distributed import LocalCluster
+from distributed.security import Security
+tls = sys.argv[1:]
+security = Security(tls_ca_file=tls[0], tls_scheduler_cert=tls[1], tls_scheduler_key=tls[2],
+                    tls_worker_cert=tls[1], tls_worker_key=tls[2], tls_client_cert=tls[1],
+                    tls_client_key=tls[2], require_encryption=True) if tls else None
+with LocalCluster(n_workers=1, processes=False, threads_per_worker=1, host="127.0.0.1",
+                  protocol="tls://" if tls else "tcp://", security=security,
+                  dashboard_address=":0") as cluster:
+    print(cluster.scheduler_address, flush=True)
+    sys.stdin.read()
+"""
+
+
+def _cluster(*tls: str):
+    proc = subprocess.Popen([sys.executable, "-c", CLUSTER, *tls], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        address = proc.stdout.readline().strip()
+        assert address, "the cluster did not start"
+        yield address
+    finally:
+        proc.stdin.close()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
 @pytest.fixture(scope="module")
 def plain_cluster():
-    """A local tcp:// cluster in this process (one worker thread): its address."""
-    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
-                                  protocol="tcp://", host="127.0.0.1",
-                                  dashboard_address=":0") as cluster:
-        yield cluster.scheduler_address
+    """A local tcp:// cluster: its address."""
+    yield from _cluster()
 
 
 @pytest.fixture(scope="module")
 def tls(tmp_path_factory):
-    """A local TLS cluster in this process, og5's TLS options for it and a CA that did not
-    sign its certificates: (address, options, other CA)."""
-    from distributed.security import Security
+    """A local TLS cluster, og5's TLS options for it and a CA that did not sign its
+    certificates: (address, options, other CA)."""
     from test_sweep_security import _certs
 
     folder = tmp_path_factory.mktemp("tls")
@@ -317,14 +347,8 @@ def tls(tmp_path_factory):
     subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout",
                     "other.key", "-out", "other.pem", "-days", "2", "-subj", "/CN=other-ca"],
                    check=True, capture_output=True, cwd=folder, timeout=60)
-    server = Security(tls_ca_file=str(ca), tls_scheduler_cert=str(cert),
-                      tls_scheduler_key=str(key), tls_worker_cert=str(cert),
-                      tls_worker_key=str(key), tls_client_cert=str(cert),
-                      tls_client_key=str(key), require_encryption=True)
-    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
-                                  protocol="tls://", security=server, host="127.0.0.1",
-                                  dashboard_address=":0") as cluster:
-        yield (cluster.scheduler_address,
+    for address in _cluster(str(ca), str(cert), str(key)):
+        yield (address,
                ["--tls-ca-file", str(ca), "--tls-cert", str(cert), "--tls-key", str(key)],
                folder / "other.pem")
 
