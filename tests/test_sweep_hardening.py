@@ -14,7 +14,7 @@ Dask: a garbage address, an unreachable port (with a short ``--connect-timeout``
 certificate from another authority are one line with exit status 2; workers that die
 (``KilledWorker``, real and injected), the scheduler killed mid-sweep and a task raising an
 unexpected exception are one line with exit status 1 naming the number of points the store
-keeps. In every case the finished points are in the store, and running the sweep again
+keeps, as is a local worker process that dies (without Dask). In every case the finished points are in the store, and running the sweep again
 gives exactly the rows of an uninterrupted run.
 """
 
@@ -557,3 +557,23 @@ def test_task_failures(reference, tmp_path, capfd, monkeypatch, plain_cluster, r
     assert "1 of 6 tasks (1 point) did not finish" in line and _kept(line) == 5
     monkeypatch.undo()
     _intact_and_resumes(cfg, out, rows, capfd, "--scheduler", plain_cluster)
+
+
+def _dies_on_point_2(cfg_json, points):
+    """evaluate_chunk, but the (forked) worker process evaluating point 2 dies."""
+    if points == [2]:
+        os._exit(1)
+    return evaluate_chunk(cfg_json, points)
+
+
+def test_local_worker_killed(reference, tmp_path, capfd, monkeypatch):
+    """Without Dask: a local worker process that dies (os._exit) is one line too."""
+    cfg, rows = reference
+    out = tmp_path / "out"
+    monkeypatch.setattr(runner, "evaluate_chunk", _dies_on_point_2)
+    rc = _sweep(cfg, out, "--workers", "2")
+    line = _one_error(capfd.readouterr().err, rc, 1)
+    assert "a local worker process died" in line
+    assert _kept(line) == len(_stored(out)) < N_POINTS
+    monkeypatch.undo()
+    _intact_and_resumes(cfg, out, rows, capfd)

@@ -42,9 +42,10 @@ MAX_CONNECT_TIMEOUT = 3600.0
 
 
 class ClusterError(SweepError):
-    """The Dask cluster could not be reached or failed under the sweep; the store keeps the
-    finished chunks. ``exit_status`` 2 when the connection was refused for the user's
-    address, TLS files or timeout, 1 when the cluster failed (workers, scheduler, a task)."""
+    """The Dask cluster could not be reached or failed under the sweep (or a local worker
+    process died); the store keeps the finished chunks. ``exit_status`` 2 when the
+    connection was refused for the user's address, TLS files or timeout, 1 when the cluster
+    failed (workers, scheduler, a task)."""
 
     def __init__(self, message: str, exit_status: int = 1):
         super().__init__(message)

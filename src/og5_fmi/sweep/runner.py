@@ -152,15 +152,20 @@ def run_sweep(config: SweepConfig, store: str | os.PathLike, *, workers: int = 2
 
 def _run_local(cfg_json: str, chunks, take, workers: int) -> None:
     """Chunks on local worker processes that die with this one (also on SIGKILL); on any
-    exception or signal here the pool is stopped, running chunks included."""
+    exception or signal here the pool is stopped, running chunks included; a worker that
+    dies is a :class:`ClusterError` (exit status 1)."""
     ex = cf.ProcessPoolExecutor(max_workers=workers, initializer=worker_init,
                                 initargs=(os.getpid(),))
     try:
         futs = [ex.submit(evaluate_chunk, cfg_json, ch) for ch in chunks]
         for f in cf.as_completed(futs):
             take(f.result())
-    except BaseException:
+    except BaseException as exc:
         terminate_pool(ex)
+        if isinstance(exc, cf.process.BrokenProcessPool):
+            raise ClusterError("a local worker process died while evaluating points (killed, "
+                               "or out of memory? fewer --workers or a smaller chunk_size "
+                               "need less)") from None
         raise
     ex.shutdown(wait=True)
 
