@@ -32,3 +32,57 @@ def test_unknown_case_is_a_one_line_error(capsys):
     assert main(["dynamics", "--case", "nope"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("og5: error: unknown --case 'nope'") and err.count("\n") == 1
+
+
+def _subparsers():
+    import argparse
+
+    from og5_fmi.cli import build_parser
+
+    ap = build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    return ap, sub.choices
+
+
+def test_every_option_that_takes_signed_numbers_accepts_a_leading_minus():
+    """A number option reads ``-2.5`` as its value (argparse does so while no option of the
+    command looks like a negative number); a comma list (``DX,DY,DZ``) is in SIGNED_LISTS, so
+    ``--offset -0.05,0,0`` is joined before parsing. Checked on every command's options."""
+    from og5_fmi.cli import SIGNED_LISTS, signed_values
+
+    ap, commands = _subparsers()
+    checked = 0
+    for name, p in commands.items():
+        assert not p._has_negative_number_optionals, name
+        required = [a for a in p._actions if a.required and a.option_strings] + [
+            g._group_actions[0] for g in p._mutually_exclusive_groups if g.required]
+        for action in p._actions:
+            if not action.option_strings or action.nargs == 0:
+                continue
+            value = None
+            if action.type in (float, int) or (action.type is not None and getattr(
+                    action.type, "__name__", "") in ("float", "int")):
+                value = "-2"
+            elif action.metavar and "," in str(action.metavar):
+                assert action.option_strings[0] in SIGNED_LISTS, (name, action.metavar)
+                value = "-0.5,0,-1"
+            if value is None:
+                continue
+            fill = [x for a in required if a is not action
+                    for x in (a.option_strings[0], _valid(a))]
+            argv = signed_values([name, *fill, action.option_strings[0], value])
+            try:
+                got = getattr(ap.parse_args(argv), action.dest)
+            except SystemExit:  # a bound check of the option's own type, not the minus
+                got = None
+                assert action.type not in (float, int), (name, action.option_strings)
+            assert got is None or str(got).startswith("-"), (name, action.option_strings, got)
+            checked += 1
+    assert checked >= 20  # the commands' numeric options: radius, speed, phi, offset, ...
+
+
+def _valid(action) -> str:
+    """A value the required option ``action`` accepts."""
+    if action.choices:
+        return str(next(iter(action.choices)))
+    return "traj1-phi90" if action.dest == "case" else "x.toml"

@@ -1,5 +1,5 @@
-"""The closed loop as the ground truth everywhere (issue 14, items 2-4): every study candidate
-in its own closed loop, closed-loop sweep columns, ``og5 cosim`` = the sweep's stored point.
+"""The closed loop as the ground truth everywhere: every study candidate in its own
+closed loop, closed-loop sweep columns, ``og5 cosim`` = the sweep's stored point.
 
 Short paths (R = 0.05 m / 0.1 m) and few points keep these to seconds."""
 
@@ -105,7 +105,7 @@ def test_run_loops_equal_run_cosim_and_a_failing_run_does_not_stop_the_others(
     assert str(info.value) == str(bad)
 
 
-# ------------------------------------------------------------------ item 2: the study
+# ------------------------------------------------------------------ the study
 
 
 def _study_config():
@@ -247,7 +247,7 @@ def test_a_candidate_that_cannot_follow_on_one_axis_keeps_its_other_axes(study, 
     assert sel["rho_2"].candidates[0].motor.name == "NX210 EAF"
 
 
-# ------------------------------------------------------------------ item 3: the sweep
+# ------------------------------------------------------------------ the sweep
 
 
 def _sweep_config(**kw):
@@ -342,7 +342,7 @@ def test_closed_loop_objectives_need_the_closed_loop(tmp_path):
     assert cfg.closed_loop and cfg.closed_loop_dt == 0.002 and cfg.best == "loop_max_utilisation"
 
 
-# ------------------------------------------------------------------ item 4: og5 cosim
+# ------------------------------------------------------------------ og5 cosim
 
 
 def test_og5_cosim_equals_the_stored_sweep_point(loop_sweep, tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""Config-mutation tests (issue 15, item 6): every mutation of the example configs is either
+"""Config-mutation tests: every mutation of the example configs is either
 accepted or refused by the CLI with exactly one line and exit 2: no traceback, nothing
 written to ``--out``.
 

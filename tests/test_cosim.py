@@ -9,6 +9,7 @@ import pytest
 from og5_fmi.analysis.params import load_machine
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, Trajectory, paper_case
 from og5_fmi.cosim import CHANNELS, CosimError, CosimResult, run_cosim, run_monolithic
+from og5_fmi.errors import Og5Error
 from og5_fmi.model.names import JOINTS
 
 
@@ -148,19 +149,19 @@ def test_drive_fmus_in_the_loop_equal_the_in_process_drives(fmus, machine, corre
     for c in base.data.dtype.names:
         scale = max(1.0, np.abs(base.data[c]).max())
         assert np.abs(via.data[c] - base.data[c]).max() <= 1e-12 * scale, c
-    with pytest.raises(Exception, match="drives must be"):
+    with pytest.raises(Og5Error, match="drives must be"):
         run_cosim(tr, machine, fmu_path=mech, drives="fmus")
 
 
 def test_bad_arguments(fmu, machine):
     tr = paper_case("traj1-phi90", law=SMOOTH)
-    with pytest.raises(Exception, match="coupling"):
+    with pytest.raises(Og5Error, match="coupling"):
         run_cosim(tr, machine, coupling="implicit", fmu_path=fmu)
-    with pytest.raises(Exception, match="source"):
+    with pytest.raises(Og5Error, match="source"):
         run_cosim(tr, machine, source="csv", fmu_path=fmu)
-    with pytest.raises(Exception, match="5 motors"):
+    with pytest.raises(Og5Error, match="5 motors"):
         run_cosim(tr, machine, motors=[], fmu_path=fmu)
-    with pytest.raises(Exception, match="not found"):
+    with pytest.raises(Og5Error, match="not found"):
         run_cosim(tr, machine, fmu_path="/nonexistent.fmu")
 
 

@@ -14,7 +14,7 @@ from og5_fmi.analysis.catalog import catalog_from_dict, equip, load_catalog
 from og5_fmi.analysis.trajectory import SMOOTH, paper_case
 from og5_fmi.cosim import run_cosim
 from og5_fmi.cosim.batch import BatchRun, run_batch
-from og5_fmi.errors import ParameterError
+from og5_fmi.errors import Og5Error, ParameterError
 from og5_fmi.model.electrical import (
     copper_loss,
     current_interval,
@@ -165,7 +165,7 @@ def test_modulation_limit_scales_the_voltage_and_bad_values_are_refused():
     w = Winding.of(TOY, bus_voltage=200.0 * math.sqrt(6.0), modulation=0.5)
     assert w.voltage == pytest.approx(100.0 * math.sqrt(6.0)) and w.pole_pairs == 4.0
     np.testing.assert_allclose(current_limits([100.0], w)[1], [15.0])
-    with pytest.raises(Exception, match="modulation"):
+    with pytest.raises(ParameterError, match="modulation"):
         Winding.of(TOY, modulation=0.0)
     assert Winding.of(dataclasses.replace(TOY, pole_pairs=None)).pole_pairs == 4.0
     # default: the 0.95 of a bare motor, or its drive's
@@ -343,7 +343,7 @@ def test_bus_parameters_file_overrides_and_errors(tmp_path):
         load_bus_parameters(overrides={"capacitanse": 1.0})
     with pytest.raises(ParameterError, match="brake_threshold"):
         load_bus_parameters(overrides={"brake_threshold": 500.0})
-    with pytest.raises(Exception, match="shapes"):
+    with pytest.raises(Og5Error, match="shapes"):
         analyse_bus(np.arange(3.0), np.ones((3, 2)), np.ones((3, 1)), [1.0, 1.0], p)
 
 

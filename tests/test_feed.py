@@ -23,6 +23,7 @@ from og5_fmi.analysis.trajectory import MotionLaw, paper_case
 from og5_fmi.cosim import CosimError
 from og5_fmi.errors import TrajectoryError
 from og5_fmi.study import config_from_dict, run_study
+from og5_fmi.study.config import StudyConfigError
 from og5_fmi.study.feed import _pinned, feed_study
 
 RADIUS = 0.2
@@ -173,7 +174,7 @@ def test_bad_inputs_are_one_line(pinned, path):
         TaskPath(np.array([0.0, 1.0, 1.0, 2.0]), np.zeros((4, 3)),
                  np.tile([0.0, 0.0, -1.0], (4, 1)), np.full(4, np.inf))
     far = replace(path, p=path.p + np.array([0.0, 0.0, 5.0]))
-    with pytest.raises(Exception) as err:
+    with pytest.raises(TrajectoryError) as err:
         joint_path(far, prep.machine.geometry)
     assert "\n" not in str(err.value)
 
@@ -255,7 +256,7 @@ def test_a_gcode_study_case_at_the_programmed_feed(fmus):
     r = res.cases["pocket"].cosim
     assert res.summary["config"]["cases"][0]["gcode"].endswith("pocket_arcs.nc")
     assert np.abs(r.axis(0, "error")).max() < 1e-3  # the loop follows the program
-    with pytest.raises(Exception, match="exactly one of paper, kind, csv, gcode"):
+    with pytest.raises(StudyConfigError, match="exactly one of paper, kind, csv, gcode"):
         config_from_dict({"case": [{"name": "x", "gcode": "a.nc", "csv": "b.csv"}]})
 
 
@@ -267,7 +268,7 @@ def test_og5_study_resolves_an_optimal_gcode_case(tmp_path, fmus):
                             "study": {"monolithic": False, "select": False},
                             "case": [{"name": "pocket", "feed": "optimal",
                                       "gcode": str(EXAMPLES / "pocket_arcs.nc")}]})
-    with pytest.raises(Exception, match="resolved before the study"):
+    with pytest.raises(StudyConfigError, match="resolved before the study"):
         run_study(cfg, progress=False, fmu=fmu)
     resolved, feeds = resolve_feed_cases(cfg, tmp_path, fmu=fmu)
     assert resolved.cases[0].csv.endswith("pocket.csv") and feeds["pocket"].verified

@@ -32,6 +32,7 @@ from fmu_helpers import (
 
 from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.codegen.compile import WIN64
+from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import build as fmubuild
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
 from og5_fmi.fmi.native_drive import DRIVE_INPUTS, DRIVE_OUTPUTS
@@ -304,11 +305,11 @@ def _slave(path, **kw):
 @pytest.mark.parametrize("name", NATIVE)
 def test_wrong_token_and_event_mode_fail_instantiation_with_a_log(fmus3, name):
     slave, log, logger = _slave(fmus3[name], token="not-the-token")
-    with pytest.raises(Exception, match="Failed to instantiate"):
+    with pytest.raises(Exception, match="Failed to instantiate"):  # fmpy: a bare Exception
         slave.instantiate(logMessage=logger)
     assert log and "instantiationToken does not match" in log[-1][1]
     slave, log, logger = _slave(fmus3[name])
-    with pytest.raises(Exception, match="Failed to instantiate"):
+    with pytest.raises(Exception, match="Failed to instantiate"):  # fmpy: a bare Exception
         slave.instantiate(logMessage=logger, eventModeUsed=True)
     assert "event mode is not supported" in log[-1][1]
 
@@ -425,5 +426,5 @@ def test_build_fmu_cli_builds_the_fmi_versions_asked_for(tmp_path):
 
     assert main(["build-fmu", "--dest", str(tmp_path), "--fmi-version", "3"]) == 0
     assert sorted(p.stem for p in Path(tmp_path).glob("*.fmu")) == sorted(fmubuild.FMI3_NAMES)
-    with pytest.raises(Exception, match="fmi_versions"):
+    with pytest.raises(Og5Error, match="fmi_versions"):
         fmubuild.build_fmus(tmp_path, fmi_versions=(4,))

@@ -1,11 +1,11 @@
-"""Hostile input, state blobs, call order and host survival, over the FMUs (issue 15).
+"""Hostile input, state blobs, call order and host survival, over the FMUs.
 
 The rule for any input or parameter value, finite or not, huge or not (tests/fmu_misuse.py):
 either the step is OK and every output finite, or it fails with a log line, the outputs
 keep finite values and the instance goes on. Crafted state blobs are refused with a log
 line and the instance stays usable and resettable; steps of size zero, negative or NaN and
 a NaN communication point are refused; the pythonfmu FMU refuses calls out of order. The
-counts of the issue's closing note are printed at the end (``pytest -s``).
+tallies of every test are summed and printed at the end (``pytest -s``).
 """
 
 import json
@@ -14,6 +14,7 @@ import struct
 import subprocess
 import sys
 import zipfile
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -22,8 +23,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmu_helpers import INPUTS, OUTPUTS, PARAMS, valid_row
 from fmu_misuse import (
-    COUNTS,
     HUGE,
+    assert_every_probe_ended,
     check_outputs_finite,
     counts_line,
     fixed_parameters,
@@ -46,10 +47,20 @@ SURVIVAL = {"Og5InverseDynamics": 200, "Og5Trajectory": 100, "Og5InverseDynamics
 LEAK_BOUND_KIB = 4.0
 
 
-@pytest.fixture(scope="module", autouse=True)
-def print_counts():
-    yield
-    print("\n" + counts_line())
+@pytest.fixture(scope="module")
+def module_counts():
+    """The module's tallies, the sum of its tests' own (printed at the end: ``pytest -s``)."""
+    total: Counter = Counter()
+    yield total
+    print("\n" + counts_line(total))
+
+
+@pytest.fixture
+def counts(module_counts):
+    """This test's own tallies (no test depends on another's or on their order)."""
+    mine: Counter = Counter()
+    yield mine
+    module_counts.update(mine)
 
 
 @pytest.fixture(scope="module")
@@ -109,12 +120,13 @@ VALUES = st.one_of(st.sampled_from(HUGE), st.floats(allow_nan=True, allow_infini
 
 
 @pytest.mark.parametrize("name", INVERSE)
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[
+    HealthCheck.too_slow, HealthCheck.function_scoped_fixture])  # counts add up over examples
 @given(ins=st.lists(st.tuples(st.integers(0, len(INPUTS) - 1), VALUES), min_size=1,
                     max_size=4),
        pars=st.lists(st.tuples(st.integers(0, len(PARAMS) - 1), VALUES), max_size=2))
-def test_any_input_or_parameter_gives_ok_and_finite_or_a_logged_failure(live, name, ins,
-                                                                         pars):
+def test_any_input_or_parameter_gives_ok_and_finite_or_a_logged_failure(live, counts, name,
+                                                                         ins, pars):
     lv = live(name)
     row = list(lv.start_inputs)
     for k, x in ins:
@@ -124,13 +136,17 @@ def test_any_input_or_parameter_gives_ok_and_finite_or_a_logged_failure(live, na
     if pars:
         inst.set_real([lv.pars[k] for k, _ in pars], [x for _, x in pars])
     check_outputs_finite(inst, lv.outs)  # direct feedthrough: read before the step too
-    probe_step(inst, lv.outs)
-    probe_step(inst, lv.outs)  # a bad value is refused on every step, not once
+    tried = counts["tried"]
+    probe_step(inst, lv.outs, counts)
+    probe_step(inst, lv.outs, counts)  # a bad value is refused on every step, not once
     lv.restore()
+    assert counts["tried"] == tried + 2
+    assert_every_probe_ended(counts)
 
 
 @pytest.mark.parametrize("name", ALL)
-def test_huge_finite_values_never_give_non_finite_outputs(live, paths, extracted, name):
+def test_huge_finite_values_never_give_non_finite_outputs(live, paths, extracted, counts,
+                                                           name):
     """Every input and every Real parameter in turn at huge values (e.g. derivatives of
     1e155-1e308, masses or offsets of 1e308): OK with finite outputs or a logged failure."""
     lv = live(name)
@@ -140,7 +156,7 @@ def test_huge_finite_values_never_give_non_finite_outputs(live, paths, extracted
             row = list(lv.start_inputs)
             row[k] = x
             inst.set_real(lv.ins, row)
-            probe_step(inst, lv.outs)
+            probe_step(inst, lv.outs, counts)
         lv.restore()
     fixed = fixed_parameters(inst)
     names = real_variables(inst, "parameter")
@@ -148,17 +164,17 @@ def test_huge_finite_values_never_give_non_finite_outputs(live, paths, extracted
     for k, vr in enumerate(lv.pars):
         for x in (1e308, -1e308, 1e155):
             if fixed:  # set before initialization: a new instance each
-                probe_start(paths[name], {names[k]: x}, out_names, extracted[name])
+                probe_start(paths[name], {names[k]: x}, out_names, extracted[name], counts)
             else:
                 inst.set_real([vr], [x])
-                probe_step(inst, lv.outs)
+                probe_step(inst, lv.outs, counts)
                 inst.set_real([vr], [lv.defaults[k]])
         if not fixed:
             lv.restore()
-    assert COUNTS["nan_outputs"] == 0
+    assert_every_probe_ended(counts)
 
 
-def test_the_issue_cases_are_refused_with_the_output_named(live):
+def test_overflowing_derivatives_are_refused_with_the_output_named(live):
     """Derivatives near 1e155 overflow the model's products: refused, the output named."""
     for name in INVERSE:
         lv = live(name)
@@ -253,7 +269,8 @@ def _python_blobs(blob):
 
 @pytest.mark.parametrize("name", ["Og5InverseDynamics"] + list(NATIVE)
                          + [f"{n}3" for n in NATIVE])
-def test_crafted_state_blobs_are_refused_and_the_instance_stays_usable(live, paths, name):
+def test_crafted_state_blobs_are_refused_and_the_instance_stays_usable(live, paths, counts,
+                                                                       name):
     lv = live(name)
     inst = lv.inst
     first = inst.get_real(lv.outs)
@@ -261,7 +278,7 @@ def test_crafted_state_blobs_are_refused_and_the_instance_stays_usable(live, pat
     crafted = (_python_blobs(blob) if name == "Og5InverseDynamics"
                else _native_blobs(blob, _native_layout(paths[name])))
     for what, data in crafted.items():
-        COUNTS["blobs"] += 1
+        counts["blobs"] += 1
         good = inst.get_real(lv.outs)  # a trajectory moves on with each restore's step
         n_log = len(inst.log)
         with pytest.raises(FmuCallError, match="state") as err:
@@ -281,10 +298,11 @@ def test_crafted_state_blobs_are_refused_and_the_instance_stays_usable(live, pat
 
 @pytest.mark.parametrize("name", ["Og5InverseDynamicsNative", "Og5InverseDynamicsNative3",
                                   "Og5Drive"])
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # counts add up
 @given(data=st.data())
-def test_random_payloads_with_a_valid_tag_never_give_non_finite_outputs(live, paths, name,
-                                                                        data):
+def test_random_payloads_with_a_valid_tag_never_give_non_finite_outputs(live, paths, counts,
+                                                                        name, data):
     lv = live(name)
     inst = lv.inst
     blob = inst.serialize_state(inst.get_state())
@@ -295,7 +313,7 @@ def test_random_payloads_with_a_valid_tag_never_give_non_finite_outputs(live, pa
     mode = data.draw(st.integers(-3, 6))
     payload = bytearray(struct.pack(f"{n}d", *doubles))
     struct.pack_into("i", payload, 8 * (n - 1), mode)
-    COUNTS["blobs"] += 1
+    counts["blobs"] += 1
     try:
         inst.set_state(inst.deserialize_state(blob[:tag] + bytes(payload)))
     except FmuCallError as exc:
@@ -428,7 +446,7 @@ def test_logs_of_two_live_instances_stay_apart(paths, extracted):
 # ------------------------------------------------------------------ host survival
 
 @pytest.mark.parametrize("name", list(SURVIVAL))
-def test_host_survives_hundreds_of_misuse_cycles(paths, name):
+def test_host_survives_hundreds_of_misuse_cycles(paths, counts, name):
     """Instantiate, misuse (bad parameter at initialization, set an output, unknown value
     reference, garbage state, calls out of order, bad steps), free, gc.collect: hundreds of
     cycles in one process; it exits 0 and its memory grows by less than the bound."""
@@ -437,10 +455,10 @@ def test_host_survives_hundreds_of_misuse_cycles(paths, name):
     res = subprocess.run([sys.executable, str(script), str(paths[name]), str(cycles)],
                          capture_output=True, text=True, timeout=300)
     if res.returncode != 0:
-        COUNTS["crashes"] += 1
+        counts["crashes"] += 1
     assert res.returncode == 0, (res.returncode, res.stdout[-2000:], res.stderr[-2000:])
     report = json.loads(res.stdout.strip().splitlines()[-1])
-    COUNTS["cycles"] += report["cycles"]
+    counts["cycles"] += report["cycles"]
     assert report["refused"] == 13 * cycles // 10  # every misuse refused (13 per 10 cycles)
     assert report["rss_kib_per_cycle"] < LEAK_BOUND_KIB, report
     assert OUTPUTS  # the contract's outputs were read in the cycles

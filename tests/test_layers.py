@@ -22,49 +22,15 @@ def test_layer_contract_is_kept():
 
 
 def _cycles(graph: grimp.ImportGraph) -> list[list[str]]:
-    """Strongly connected components with more than one module (Tarjan, iterative)."""
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    stack: list[str] = []
-    on_stack: set[str] = set()
-    out: list[list[str]] = []
-    counter = 0
-    for root in sorted(graph.modules):
-        if root in index:
-            continue
-        work = [(root, iter(sorted(graph.find_modules_directly_imported_by(root))))]
-        index[root] = low[root] = counter
-        counter += 1
-        stack.append(root)
-        on_stack.add(root)
-        while work:
-            node, children = work[-1]
-            for child in children:
-                if child not in index:
-                    index[child] = low[child] = counter
-                    counter += 1
-                    stack.append(child)
-                    on_stack.add(child)
-                    work.append((child, iter(sorted(
-                        graph.find_modules_directly_imported_by(child)))))
-                    break
-                if child in on_stack:
-                    low[node] = min(low[node], index[child])
-            else:
-                work.pop()
-                if work:
-                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
-                if low[node] == index[node]:
-                    comp = []
-                    while True:
-                        m = stack.pop()
-                        on_stack.discard(m)
-                        comp.append(m)
-                        if m == node:
-                            break
-                    if len(comp) > 1:
-                        out.append(sorted(comp))
-    return out
+    """Every import cycle, once, as its sorted modules: an import ``a -> b`` closes one when
+    grimp finds a chain back from ``b`` to ``a`` (its own graph search)."""
+    out = set()
+    for a in sorted(graph.modules):
+        for b in sorted(graph.find_modules_directly_imported_by(a)):
+            back = graph.find_shortest_chain(importer=b, imported=a)
+            if back is not None:
+                out.add(tuple(sorted(set(back) | {a})))
+    return [list(c) for c in sorted(out)]
 
 
 def test_import_graph_is_acyclic():
@@ -84,3 +50,9 @@ def test_cycle_finder_finds_a_cycle():
     graph.add_import(importer="p.b", imported="p.a")
     graph.add_import(importer="p.c", imported="p.a")
     assert _cycles(graph) == [["p.a", "p.b"]]
+    for m in ("p.d", "p.e"):  # a longer one: c -> d -> e -> c
+        graph.add_module(m)
+    graph.add_import(importer="p.c", imported="p.d")
+    graph.add_import(importer="p.d", imported="p.e")
+    graph.add_import(importer="p.e", imported="p.c")
+    assert _cycles(graph) == [["p.a", "p.b"], ["p.c", "p.d", "p.e"]]

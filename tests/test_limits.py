@@ -1,6 +1,6 @@
-"""Limits and file checks of og5_fmi.schema, and the study's check at the run's resolution
-(issue 15, item 6): sizes refused before work, files that are not regular files refused in
-one message, a pose out of reach between coarse samples caught on the co-simulation grid."""
+"""Limits and file checks of og5_fmi.schema, and the study's check at the run's resolution:
+sizes refused before work, files that are not regular files refused in one message, a pose
+out of reach between coarse samples caught on the co-simulation grid."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ import pytest
 
 from og5_fmi.analysis.catalog import load_catalog
 from og5_fmi.analysis.params import load_machine
-from og5_fmi.errors import Og5Error, ParameterError
+from og5_fmi.errors import Og5Error, ParameterError, TrajectoryError
 from og5_fmi.model.dynamics import COULOMB_SPEED, coulomb_sign
 from og5_fmi.model.ops import MATH, NUMPY
 from og5_fmi.sizing import DutyCycle, ScrewMechanics, SizingError, load_mechanics
@@ -257,7 +257,7 @@ def test_rapid_move_is_a_straight_jerk_limited_line():
     assert np.allclose(s.p[-1], b, atol=1e-12) and np.allclose(s.dp[[0, -1]], 0.0)
     assert np.max(np.linalg.norm(s.dp, axis=1)) == pytest.approx(1.0, rel=1e-9)
     assert np.allclose(s.v, [0.0, 0.0, -1.0]) and not np.any(s.dv) and not np.any(s.ddv)
-    with pytest.raises(Exception, match="same point"):
+    with pytest.raises(TrajectoryError, match="same point"):
         RapidMove(a, a, 1.0)
 
 
@@ -372,8 +372,8 @@ def _csv(path, force_rows):
 
 def test_csv_tool_force_columns_constant_or_a_profile(tmp_path):
     from og5_fmi.analysis.toolpath import ToolPath
-    from og5_fmi.errors import TrajectoryError
     from og5_fmi.study.prepare import _tool_forces
+
     const = _csv(tmp_path / "c.csv", [(0.0, 10.0, -80.0)] * 6)
     tp = ToolPath.from_csv(const)
     assert tp.f_tool.shape == (6, 3) and tp.constant_tool_force() == (0.0, 10.0, -80.0)

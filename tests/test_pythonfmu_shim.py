@@ -85,7 +85,7 @@ def test_fmpy_slave_with_a_wrong_guid_fails_to_instantiate(unzipped):
     md = read_model_description(str(unzip))
     slave = FMU2Slave(guid="wrong", unzipDirectory=str(unzip),
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="x")
-    with pytest.raises(Exception, match="Failed to instantiate"):
+    with pytest.raises(Exception, match="Failed to instantiate"):  # fmpy: a bare Exception
         slave.instantiate()
 
 

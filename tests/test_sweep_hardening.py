@@ -14,8 +14,9 @@ Dask: a garbage address, an unreachable port (with a short ``--connect-timeout``
 certificate from another authority are one line with exit status 2; workers that die
 (``KilledWorker``, real and injected), the scheduler killed mid-sweep and a task raising an
 unexpected exception are one line with exit status 1 naming the number of points the store
-keeps, as is a local worker process that dies (without Dask). In every case the finished points are in the store, and running the sweep again
-gives exactly the rows of an uninterrupted run.
+keeps, as is a local worker process that dies (without Dask). In every case the finished
+points are in the store, and running the sweep again gives exactly the rows of an
+uninterrupted run.
 """
 
 from __future__ import annotations

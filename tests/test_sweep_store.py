@@ -1,4 +1,4 @@
-"""The sweep store under damage and contention (issue 15, item 7, the store half).
+"""The sweep store under damage and contention.
 
 A damaged ``sweep.sqlite`` (truncated, a bad header, random bytes, text, another program's
 database, a stored config that is not JSON, a folder in its place) is refused by ``og5
