@@ -23,7 +23,7 @@ from og5_fmi.model.electrical import (
     voltage_demand,
 )
 from og5_fmi.model.ops import MATH
-from og5_fmi.sizing import DutyCycle, voltage_torque_limit
+from og5_fmi.sizing import DutyCycle, SizingError, voltage_torque_limit
 from og5_fmi.sizing.amplifier import (
     DRIVE_BUS_VOLTAGE,
     DRIVE_CONTINUOUS_CURRENT,
@@ -165,7 +165,7 @@ def test_modulation_limit_scales_the_voltage_and_bad_values_are_refused():
     w = Winding.of(TOY, bus_voltage=200.0 * math.sqrt(6.0), modulation=0.5)
     assert w.voltage == pytest.approx(100.0 * math.sqrt(6.0)) and w.pole_pairs == 4.0
     np.testing.assert_allclose(current_limits([100.0], w)[1], [15.0])
-    with pytest.raises(ParameterError, match="modulation"):
+    with pytest.raises(SizingError, match="modulation"):
         Winding.of(TOY, modulation=0.0)
     assert Winding.of(dataclasses.replace(TOY, pole_pairs=None)).pole_pairs == 4.0
     # default: the 0.95 of a bare motor, or its drive's
