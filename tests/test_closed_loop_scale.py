@@ -190,7 +190,7 @@ def test_every_candidate_of_every_axis_has_its_own_closed_loop_figures(study, ma
 def test_summary_and_report_list_closed_loop_figures_of_all_candidates(study, tmp_path, fmus):
     from og5_fmi.report.markdown import study_markdown
 
-    doc = json.loads(json.dumps(study.summary))
+    doc = json.loads(json.dumps(study.summary.document))
     for j in JOINTS:
         cands = doc["selection"][j]["candidates"]
         for name, c in cands.items():

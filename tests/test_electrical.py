@@ -442,7 +442,7 @@ def small_study(fmus):
 
 
 def test_study_summary_has_the_bus_drive_and_envelope_results(small_study):
-    s = json.loads(json.dumps(small_study.summary))
+    s = json.loads(json.dumps(small_study.summary.document))
     bus = s["bus"]
     assert {"regen_energy_J_per_cycle", "peak_regen_power_W", "capacitor_energy_J",
             "brake_resistor", "supply"} <= set(bus)
@@ -525,7 +525,7 @@ def test_drive_datasheets_hold_the_selected_drives_with_their_sources(small_stud
     from og5_fmi.report.markdown import study_markdown
     from og5_fmi.sizing.amplifier import load_drives
 
-    s = json.loads(json.dumps(small_study.summary))
+    s = json.loads(json.dumps(small_study.summary.document))
     chosen = {a["drive"] for role in s["drives"].values() for a in role.values() if a["drive"]}
     sheets = s["datasheets"]["drives"]
     assert chosen and set(sheets) == chosen

@@ -169,7 +169,7 @@ def test_study_report_warns_on_low_reserve(study_result):
     from og5_fmi.report.markdown import study_markdown
     from og5_fmi.study.verdict import verdict_summary
 
-    doc = json.loads(json.dumps(study_result.summary))
+    doc = json.loads(json.dumps(study_result.summary.document))
     for a in doc["axes"].values():
         for c in a["checks"].values():
             c["low_reserve"] = c["ok"]
@@ -445,7 +445,7 @@ def test_report_takes_extra_sections_and_drive_sheets(study_result):
     sheet in the summary gets its section and counts in the estimates caveat."""
     from og5_fmi.report.markdown import study_markdown
 
-    doc = json.loads(json.dumps(study_result.summary))
+    doc = json.loads(json.dumps(study_result.summary.document))
     doc["datasheets"]["drives"] = {"D1": {"continuous_current": {
         "value": 4.0, "unit": "A", "source": "estimate: test"}}}
     brake = {"name": "holding_brake", "value": 2.0, "limit": 4.0, "unit": "N.m",
@@ -457,7 +457,7 @@ def test_report_takes_extra_sections_and_drive_sheets(study_result):
     md = study_markdown(doc, study_result.sizing, study_result.selection, [section])
     assert "## Brake" in md and "| holding_brake | 2 N.m | 4 N.m | 50.00 | 100 | 50.00 | ok |" in md
     assert "### Drive D1" in md and "| continuous_current | 4 A | estimate: test |" in md
-    base = json.loads(json.dumps(study_result.summary))
+    base = json.loads(json.dumps(study_result.summary.document))
     base["datasheets"].pop("drives", None)  # the study's own drive sheets, replaced above
     before = study_markdown(base, study_result.sizing, study_result.selection)
     n = lambda text: [int(x) for x in re.findall(r"(\d+) of the (\d+) catalogue", text)[0]]  # noqa: E731

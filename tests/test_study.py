@@ -139,7 +139,7 @@ def test_study_writes_every_artefact(study_out):
 def test_summary_schema(study_out):
     out, summary = study_out
     doc = json.loads((out / "summary.json").read_text())
-    assert doc == json.loads(json.dumps(summary))
+    assert doc == json.loads(summary.to_json())
     assert doc["schema"] == "og5-fmi/summary/4"
     joints = ["rho_1", "rho_2", "rho_3", "theta_1", "theta_2"]
     case = doc["cases"]["arc"]

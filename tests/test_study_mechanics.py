@@ -34,13 +34,13 @@ def result(fmus):
     assert res.summary["transmission"] == {}  # no selection asked: no transmission search
     sm = study_mechanics(prepare(cfg, fmus["Og5InverseDynamics"]), res.cosim, load_mechanics(),
                          SizingMargins(), cfg.dwell)
-    res.summary.update(mechanics_summary(sm))
+    res.summary.document.update(mechanics_summary(sm))
     return res
 
 
 def test_mechanics_section_per_axis(result):
     s = result.summary
-    json.dumps(s, allow_nan=False)  # an infinite life is written as null, never Infinity
+    json.dumps(s.document, allow_nan=False)  # an infinite life is written as null, never Infinity
     mech = s["mechanics"]
     assert mech["vertical_axis"] == "rho_3"
     assert list(mech["axes"]) == list(JOINTS)

@@ -80,7 +80,7 @@ def study(request, fmus):
 
 
 def test_the_headline_is_the_tightest_of_every_check(study):
-    summary = json.loads(json.dumps(study.summary))  # as written to summary.json
+    summary = json.loads(json.dumps(study.summary.document))  # as written to summary.json
     assert_headline_is_the_tightest(summary)
     text = study_verdict(summary, "out")
     t = summary["paper_choice"]["tightest"]

@@ -39,6 +39,7 @@ from og5_fmi.report.uncertainty import tornado_figure
 
 if TYPE_CHECKING:
     from og5_fmi.study import StudyResult
+    from og5_fmi.study.result import StudySummary
 
 __all__ = ["write_study"]
 
@@ -66,16 +67,16 @@ def _inside(stage: Path, rel: str) -> Path:
 def _write_case(result: StudyResult, name: str, stage: Path) -> None:
     """The time series and the three figures of one case, at the summary's paths."""
     case = result.cases[name]
-    kin, dyn, loop = result.summary["figures"]["cases"][name]
+    figs = result.summary.figures.cases[name]
     case.cosim.to_csv(_inside(stage, f"timeseries/{name}.csv"))
     label = plot_text(name)
     save_figure(kinematics_figure(case.joints, f"{label}: joint motion (paper Figs. 7-9, "
-                                               "11-13)"), _inside(stage, kin))
+                                               "11-13)"), _inside(stage, figs.kinematics))
     save_figure(dynamics_figure(case.dynamics, f"{label}: actuator efforts and energy "
                                                "balance (Figs. 15-17)", case.energy_series),
-                _inside(stage, dyn))
+                _inside(stage, figs.dynamics))
     motors = ", ".join(plot_text(m) for m in sorted(set(case.cosim.motors)))
-    case.cosim.plot(_inside(stage, loop), title=f"{label}: closed loop ({motors})")
+    case.cosim.plot(_inside(stage, figs.closed_loop), title=f"{label}: closed loop ({motors})")
 
 
 def _write_quadrants(result: StudyResult, stage: Path) -> None:
@@ -83,32 +84,28 @@ def _write_quadrants(result: StudyResult, stage: Path) -> None:
     if result.electrical is None:
         return
     titles = {"configured": "configured motors", "smallest_suitable": "smallest suitable motors"}
-    for role, panels in result.electrical.panels.items():
-        save_figure(four_quadrant_figure(panels, f"Four-quadrant torque-speed envelopes: "
-                                                 f"{titles[role]}"),
-                    stage / result.summary["figures"]["four_quadrant"][role])
+    panels = result.electrical.panels
+    for role, path in result.summary.figures.four_quadrant.items():
+        save_figure(four_quadrant_figure(panels[role], f"Four-quadrant torque-speed envelopes: "
+                                                       f"{titles[role]}"), stage / path)
 
 
 def _thermal(result: StudyResult):
     """The hot-spot and housing temperature figure of the configured motors, each on the
-    duty cycle its thermal check found hottest (:func:`og5_fmi.study.axes.axis_duty_cycles`)."""
+    duty cycle its thermal check found hottest (:attr:`StudyResult.thermal_cycles`)."""
     from og5_fmi.sizing import THERMAL
-    from og5_fmi.study.axes import axis_duty_cycles
 
-    seqs = {}
-    for i, j in enumerate(result.sizing):
-        cycles = axis_duty_cycles(result.cosim, i, result.config.dwell, result.config.duty)
-        name = result.sizing[j].check(THERMAL).cycle
-        seqs[j] = (next((c for c in cycles if c.name == name), cycles[0]), result.motors[i])
+    seqs = {j: (result.thermal_cycles[j], result.motors[i])
+            for i, j in enumerate(result.sizing)}
     allowed = {j: s.margins.allowed(THERMAL) for j, s in result.sizing.items()}
     return thermal_figure(seqs, allowed)
 
 
-def _write_tornado(summary: dict, stage: Path) -> None:
+def _write_tornado(summary: StudySummary, stage: Path) -> None:
     """The sensitivity figure of each motor set drawn."""
     u = summary.get("uncertainty") or {}
     titles = {"configured": "configured motors", "smallest_suitable": "smallest suitable set"}
-    for role, path in summary["figures"].get("tornado", {}).items():
+    for role, path in summary.figures.tornado.items():
         block = u if role == "configured" else u[role]
         save_figure(tornado_figure(block, f"What moves each axis' tightest check: "
                                           f"{titles[role]}"), stage / path)
@@ -117,10 +114,10 @@ def _write_tornado(summary: dict, stage: Path) -> None:
 def _write_report(result: StudyResult, stage: Path) -> None:
     summary = result.summary
     md = study_markdown(summary, result.sizing, result.selection)
-    atomic_write_text(stage / "summary.json", json.dumps(summary, indent=2))
+    atomic_write_text(stage / "summary.json", summary.to_json())
     atomic_write_text(stage / "report.md", md)
     atomic_write_text(stage / "report.html",
-                      markdown_to_html(md, stage, figures=figure_files(summary["figures"])))
+                      markdown_to_html(md, stage, figures=summary.figures.files()))
 
 
 def _previous_study_files(out: Path) -> list[str]:
@@ -180,12 +177,12 @@ def write_study(result: StudyResult, out: str | Path = "out", progress: bool = F
         for name in result.cases:
             _write_case(result, name, stage)
             bar.done(f"{name}: time series and figures")
-        figs = result.summary["figures"]
+        figs = result.summary.figures
         save_figure(torque_speed_figure(result.cosim, result.motors, result.sizing),
-                    stage / figs["torque_speed"])
-        save_figure(utilisation_figure(result.sizing), stage / figs["utilisation"])
+                    stage / figs.torque_speed)
+        save_figure(utilisation_figure(result.sizing), stage / figs.utilisation)
         _write_quadrants(result, stage)
-        save_figure(_thermal(result), stage / figs["thermal"])
+        save_figure(_thermal(result), stage / figs.thermal)
         _write_tornado(result.summary, stage)
         bar.done("torque-speed figures")
         write_system(result, stage, fmus=fmus)  # og5_closed_loop.ssp, reference.csv

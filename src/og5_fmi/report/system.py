@@ -80,13 +80,12 @@ def write_system(result: StudyResult, out: str | Path, case: str | None = None,
     list of Path
         The files written (none if the study has no trajectory case).
     """
-    from og5_fmi.study.prepare import prepare
     from og5_fmi.system import write_closed_loop
 
     name = system_case(result, case)
     if name is None:
         return []
-    prep = prepare(result.config)
+    prep = result.prepared
     c = result.cases[name]
     return write_closed_loop(out, c.trajectory, prep.machine, motor_sets(result), c.cosim,
                              result.config.dt, prep.catalog, fmus)

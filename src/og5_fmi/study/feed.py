@@ -104,7 +104,8 @@ def _verify(toolpath: ToolPath, config: StudyConfig, folder: Path, fmu, f_tool
     csv = atomic_write_text(folder / f"{CASE}.csv", toolpath.csv_text())
     case = CaseConfig(name=CASE, csv=str(csv), f_tool=tuple(float(x) for x in f_tool))
     try:
-        summary = run_study(replace(config, cases=(case,)), progress=False, fmu=fmu).summary
+        result = run_study(replace(config, cases=(case,)), progress=False, fmu=fmu)
+        summary = result.summary.document
     except CosimError as exc:  # a profile the loop cannot follow fails like a check
         return None, {"all_ok": False, "tightest": None, "loop": str(exc)}
     return summary, summary["verdict"]["configured"]

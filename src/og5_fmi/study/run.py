@@ -31,8 +31,8 @@ from og5_fmi.analysis.trajectory import Trajectory
 from og5_fmi.cosim import ClosedLoop, CosimError, FmuOptions, run_loop
 from og5_fmi.model.names import JOINTS
 from og5_fmi.processes import terminate_pool, worker_init
-from og5_fmi.sizing import SizingMargins, load_mechanics
-from og5_fmi.study.axes import closed_loop_cycles, failure_drivers, size_axes
+from og5_fmi.sizing import THERMAL, AxisSizing, DutyCycle, SizingMargins, load_mechanics
+from og5_fmi.study.axes import axis_duty_cycles, closed_loop_cycles, failure_drivers, size_axes
 from og5_fmi.study.candidates import (
     candidate_context,
     loop_spec,
@@ -60,7 +60,7 @@ from og5_fmi.study.mechanics import (
 )
 from og5_fmi.study.prepare import REPORT_SAMPLES, Prepared, prepare
 from og5_fmi.study.progress import Progress
-from og5_fmi.study.result import CaseResult, StudyResult
+from og5_fmi.study.result import CaseResult, StudyResult, StudySummary
 from og5_fmi.study.summary import compare_runs, study_summary, tornado_paths
 from og5_fmi.study.uncertainty import DrawInputs, MotorSetUnderTest
 from og5_fmi.study.verdict import verdict_summary
@@ -151,6 +151,18 @@ def prepare_draws(config: StudyConfig | None = None, fmu: str | Path | None = No
 def _uncertainty_stages(config: StudyConfig) -> int:
     """The progress stages of the draws: one per motor set drawn."""
     return 0 if not config.samples else 1 + bool(config.select)
+
+
+def _thermal_cycles(results: dict, axes: dict[str, AxisSizing], config: StudyConfig
+                    ) -> dict[str, DutyCycle]:
+    """Per joint, the duty cycle its thermal check found hottest (the hot-spot figure's;
+    :func:`og5_fmi.study.axes.axis_duty_cycles`)."""
+    out = {}
+    for i, (j, sizing) in enumerate(axes.items()):
+        cycles = axis_duty_cycles(results, i, config.dwell, config.duty)
+        name = sizing.check(THERMAL).cycle
+        out[j] = next((c for c in cycles if c.name == name), cycles[0])
+    return out
 
 
 def _margins(config: StudyConfig) -> SizingMargins:
@@ -252,5 +264,6 @@ def run_study(config: StudyConfig | None = None, progress: bool = True,
         finally:
             if pool is not None:  # its task killed if still running (an interrupt)
                 terminate_pool(pool)
-    return StudyResult(config, prep.motors, cases, axes, selection, verified, summary, elec,
-                       mech)
+    return StudyResult(config, prep.motors, cases, axes, selection, verified,
+                       StudySummary.of(summary), prep, _thermal_cycles(results, axes, config),
+                       elec, mech)

@@ -17,8 +17,8 @@ from og5_fmi.model.names import JOINTS
 from og5_fmi.sizing import AxisSizing, LoopCandidate, LoopSelection, SizingMargins, rms
 from og5_fmi.sizing.closed_loop import tightest
 from og5_fmi.study.axes import transmission
+from og5_fmi.study.case import CaseResult
 from og5_fmi.study.prepare import Prepared
-from og5_fmi.study.result import CaseResult
 from og5_fmi.study.segments import RPM_PER_RAD_S, segment_rows, trajectory_moves
 from og5_fmi.version import __version__
 
