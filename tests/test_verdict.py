@@ -92,7 +92,7 @@ def test_the_headline_is_the_tightest_of_every_check(study):
 
 def test_every_check_table_flags_low_reserve(study):
     """Drive, bus and mechanics checks carry the low-reserve flag like the motor checks."""
-    summary, reserve = study.summary, study.config.reserve
+    summary, reserve = study.summary.document, study.config.reserve
     for path, c in every_check(summary):
         if under(path, CONFIGURED) and path[0] != "transmission":
             assert "low_reserve" in c, path
