@@ -115,6 +115,7 @@ def test_wheel_carries_the_data_files_and_fmu_sources(installed):
     with zipfile.ZipFile(installed["wheel"]) as z:
         names = set(z.namelist())
     for f in ("og5_fmi/data/orthoglide5.toml", "og5_fmi/data/motors.toml",
+              "og5_fmi/report/templates/report.md.j2", "og5_fmi/report/templates/report.html.j2",
               "og5_fmi/fmi/sources/__init__.py",
               "og5_fmi/fmi/sources/og5_inverse_dynamics.py",
               "og5_fmi/fmi/sources/og5_trajectory.py", "og5_fmi/fmi/sources/og5_fmi2_shell.c",

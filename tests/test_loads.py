@@ -344,8 +344,10 @@ def test_study_emergency_stop_section(study):
     assert es["energy_to_bus_J"] == pytest.approx(
         sum(a["energy_to_bus_J"] for a in es["axes"].values()))
     assert es["resistor_needed"] == (es["energy_to_bus_J"] > es["capacitor_energy_J"])
-    from og5_fmi.report.mechanics import mechanics_console, mechanics_markdown
-    md = "\n".join(mechanics_markdown(study.summary))
+    from og5_fmi.report.document import Document
+    from og5_fmi.report.mechanics import mechanics_console, mechanics_sections
+    from og5_fmi.report.render import markdown_report
+    md = markdown_report(Document("mechanics", tuple(mechanics_sections(study.summary))))
     assert "## Emergency stop" in md and "## Loads each case carries" in md
     assert "worst load inertia over the motion" in md
     assert any(line.startswith("emergency stop") for line in mechanics_console(study.summary))

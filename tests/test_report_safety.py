@@ -1,58 +1,118 @@
-"""Hostile configuration content never becomes markup or pulls a file into the report: user
-strings are escaped once (report/text.py), report.html embeds only the run's own figures."""
+"""Hostile configuration content never becomes markup or pulls a file into the report: the
+report is a document of plain text (report/document.py) that the templates escape for where
+it goes (Markdown: report/text.py's filters; HTML: Jinja2's autoescape); report.html embeds
+only the run's own figures. report.md is checked as a CommonMark (GFM tables) parser reads it."""
 
 import base64
 import html
 import re
 import zipfile
 from pathlib import Path
+from urllib.parse import unquote
 from xml.etree import ElementTree
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from markdown_it import MarkdownIt
 
 from og5_fmi.analysis.catalog import default_catalog_file
-from og5_fmi.report import markdown_to_html, study_verdict, write_study
-from og5_fmi.report.html import embeddable_figure
-from og5_fmi.report.study import figure_files
+from og5_fmi.report import study_verdict, write_study
+from og5_fmi.report.document import (
+    Document,
+    Figure,
+    bullets,
+    code,
+    inline,
+    paragraph,
+    section,
+    strong,
+    table,
+)
+from og5_fmi.report.render import embeddable_figure, html_report, markdown_report
 from og5_fmi.report.text import console_text, md_text, plot_text
 from og5_fmi.study import load_config, run_study
 
 PNG = b"\x89PNG\r\n\x1a\n" + b"figure bytes of this run"
+#: A CommonMark parser with GFM tables and strikethrough: what a reader of report.md sees.
+COMMONMARK = MarkdownIt("commonmark").enable("table").enable("strikethrough")
+#: The elements the document model makes (HTML template and Markdown parsed alike).
+OWN_TAGS = {"h1", "h2", "table", "thead", "tbody", "tr", "th", "td", "ul", "li", "p",
+            "strong", "code"}
 
 
 def _body(page: str) -> str:
-    return page.split("<body>", 1)[1]
+    return page.split("<body>", 1)[1] if "<body>" in page else page
+
+
+def _texts(page: str, tag: str) -> list[str]:
+    """The text of every ``tag`` element of ``page`` (entities decoded)."""
+    return [html.unescape(t) for t in
+            re.findall(rf"<{tag}(?: class=\"\w+\")?>(.*?)</{tag}>", _body(page), re.S)]
+
+
+def _sources(page: str) -> list[str]:
+    """The paths of the images of ``page`` (a parser's HTML of Markdown: URL-encoded)."""
+    return [unquote(html.unescape(p)) for p in re.findall(r'<img src="([^"]*)"', page)]
+
+
+def _probe(s: str) -> Document:
+    """``s`` in every place the report puts a name: a title, a heading, a header and a body
+    cell, a list item, inside and at the start of a paragraph, bold and as code."""
+    return Document(s, (section(2, s, [
+        table([s, "b"], [[s, "x"], [strong(s), code(s)]]), bullets([s, inline("- ", strong(s))]),
+        paragraph("see ", s, " here"), paragraph(s), paragraph(strong(s), " and ", code(s))]),))
+
+
+def _check_probe(page: str, s: str, strip: bool) -> None:
+    """``page`` (HTML, from the template or parsed from the Markdown) shows ``s`` as text
+    in each place of :func:`_probe`, with no element of its own."""
+    shown = console_text(s)
+
+    def cut(texts):  # Markdown trims blanks at the ends of a heading, cell, paragraph, code
+        return [t.strip() for t in texts] if strip else texts
+
+    assert set(re.findall(r"<(\w+)", _body(page))) <= OWN_TAGS
+    assert cut(_texts(page, "h2")) == cut([shown])
+    assert cut(_texts(page, "th")) == cut([shown, "b"])
+    assert cut(_texts(page, "td")[:2]) == cut([shown, "x"])
+    assert cut(_texts(page, "li")[:1]) == cut([shown])
+    assert [t.strip() for t in _texts(page, "strong")] == [shown.strip()] * 3
+    assert [t.strip() for t in _texts(page, "code")] == [shown.strip()] * 2
+    paras = _texts(page, "p")
+    assert len(paras) == 3 and cut(paras[:2]) == cut([f"see {shown} here", shown])
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.text())
-def test_any_escaped_string_renders_as_its_own_text(s):
-    """Whatever the string, the HTML shows exactly its text (one line), with no tag, link
-    or image of its own, in a heading, a table cell, a list item and a paragraph."""
-    e = md_text(s)
-    assert "\n" not in e and "\r" not in e
-    md = f"# {e}\n\n| a | b |\n|---|---|\n| {e} | x |\n\n- {e}\n\nsee {e} here\n"
-    body = _body(markdown_to_html(md, "."))
-    shown = console_text(s)
-    tags = re.findall(r"<(/?\w+)", body)
-    assert set(tags) <= {"h1", "/h1", "table", "/table", "tr", "/tr", "th", "/th", "td",
-                         "/td", "ul", "/ul", "li", "/li", "p", "/p", "/body", "/html"}
-    h1 = re.search(r"<h1>(.*?)</h1>", body, re.S).group(1)
-    assert html.unescape(h1) == shown.strip()
-    cells = re.findall(r"<td(?: class='\w+')?>(.*?)</td>", body, re.S)
-    assert [html.unescape(c) for c in cells] == [shown.strip(), "x"]
-    assert html.unescape(re.search(r"<li>(.*?)</li>", body, re.S).group(1)) == shown
+@given(st.text().filter(lambda s: console_text(s).strip()))
+def test_any_string_renders_as_its_own_text(s):
+    """Whatever the string, report.html and report.md (as a CommonMark reader sees it) show
+    exactly its text (one line), with no tag, link or image of its own, in a heading, a
+    table cell, a list item and a paragraph, plain, bold and as code."""
+    doc = _probe(s)
+    md = markdown_report(doc)
+    # a line break in a name starts no line of its own
+    assert len(md.splitlines()) == 17 and md.endswith("`\n")
+    _check_probe(html_report(doc, "."), s, strip=False)
+    _check_probe(COMMONMARK.render(md), s, strip=True)
 
 
 @pytest.mark.parametrize("s", ["<script>alert(1)</script>", "](../../etc/passwd)",
                                "![x](/etc/passwd)", "a|b", "**b** `c`", "x\n# h\n![a](b)",
-                               "\\", "- item", "&lt;b&gt;", "$\\frac$", "\x1b[31mred"])
+                               "\\", "- item", "&lt;b&gt;", "$\\frac$", "\x1b[31mred",
+                               "[x]: /etc/passwd", "[x]", "<1@example.com>", "_a_ ~b~",
+                               "1. one", "> quote", "    code"])
 def test_markup_characters_are_escaped(s):
-    e = md_text(s)
-    for ch in "<>[]()|*`!#&$":
-        assert e.count(ch) == e.count("\\" + ch) or ch not in e
+    """Each markup character escaped where Markdown would read it, nothing else: brackets,
+    parentheses and ``!`` stay as they are where they cannot form a link or image."""
+    e = md_text(s, cell=True)
+    for ch in "*`|$#~\\":
+        assert len(re.findall(rf"(?<!\\)(?:\\\\)*{re.escape(ch)}", e.replace(
+            "\\" + ch, ""))) == 0 or ch == "\\", (ch, e)
+    assert not re.search(r"(?<!\\)<\S", e) and not re.search(r"(?<!\\)\]\(", e)
+    assert "\\(" not in e and "\\)" not in e and "\\!" not in e
+    page = COMMONMARK.render(markdown_report(_probe(s)))
+    assert not re.search(r"<(a|img|script|em|del|h[3-6]|blockquote|ol|pre)\b", page)
     assert "\x1b" not in e and "\x1b" not in console_text(s)
     assert not re.search(r"(?<!\\)\$", plot_text(s))
 
@@ -68,17 +128,19 @@ def test_html_embeds_only_listed_figures_inside_the_folder(tmp_path):
     (base / "linkdir").symlink_to(tmp_path)
     targets = ["figures/own.png", "../secret.png", str(secret), "figures/link.png",
                "linkdir/secret.png", "figures/unlisted.png", "figures/../../secret.png"]
-    md = "\n".join(f"![{t}](<{md_text(t)}>)\n" for t in targets)
-    md += f"\n![raw]({secret})\n![raw](../secret.png)\n"
-    page = markdown_to_html(md, base, figures=targets[:-2] + [targets[-1]])
+    doc = Document("figures", tuple(Figure(t, t) for t in targets))
+    page = html_report(doc, base, figures=targets[:-2] + [targets[-1]])
     assert page.count("<img ") == 1
     assert base64.b64encode(PNG).decode() in page
     for foreign in (secret.read_bytes(), b"UNLISTED-CONTENT"):
         assert base64.b64encode(foreign).decode() not in page
         assert foreign.decode() not in page
+    assert page.count("[figure not embedded: ") == len(targets) - 1
     assert embeddable_figure(base, "figures/own.png") == (base / "figures/own.png").resolve()
     for t in targets[1:5] + [targets[-1], "", "/"]:
         assert embeddable_figure(base, t) is None
+    md = COMMONMARK.render(markdown_report(doc))  # the Markdown links each figure, as text
+    assert _sources(md) == targets
 
 
 def _hostile_catalog(tmp_path, prismatic: str, wrist: str) -> Path:
@@ -118,12 +180,18 @@ def test_hostile_names_reach_the_report_as_text_only(tmp_path, fmus):
     page = (out / "report.html").read_text()
     for raw in (prismatic, wrist, case):
         assert raw not in md
-        assert md_text(raw) in md
+        assert md_text(raw, cell=True) in md  # in a table
         assert html.escape(console_text(raw)) in page  # shown as text
+    assert "\\(" not in md  # reads as written: nothing escaped that Markdown would not read
     assert "<script" not in page.lower() and "<b>" not in page
-    assert "<img src=" not in page and "<strong>x</strong>" not in page
-    own = figure_files(result.summary["figures"])
+    assert '<img src="x' not in page and "<strong>x</strong>" not in page
+    own = result.summary.figures.files()
     assert page.count("<img ") == len(own) >= 5
+    read = COMMONMARK.render(md)  # report.md as a reader sees it: its own figures, no markup
+    assert sorted(_sources(read)) == sorted(own)
+    assert not re.search(r"<(a|script|b|em)\b", read) and "<img src=x" not in read
+    for raw in (prismatic, case):
+        assert html.escape(console_text(raw)) in read
     for rel in own:
         assert base64.b64encode((out / rel).read_bytes()).decode() in page
     assert base64.b64encode(secret.read_bytes()).decode() not in page

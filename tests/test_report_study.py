@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from og5_fmi.analysis.trajectory import case_trajectory
-from og5_fmi.report.html import markdown_to_html, verdict_class
+from og5_fmi.report.document import Document, section
 from og5_fmi.report.markdown import check_table, segment_table, speed_text
+from og5_fmi.report.render import html_report, markdown_report, verdict_class
 from og5_fmi.sizing import (
     Check,
     DutyCycle,
@@ -87,13 +88,18 @@ def test_trajectory_moves_follow_the_motion_law():
     assert path == Move("path", 0.0, 3.0)
 
 
+def _markdown(*blocks) -> str:
+    """Blocks of a report as the Markdown of a document holding them."""
+    return markdown_report(Document("t", blocks))
+
+
 def test_segment_table_renders_rpm_beside_rad_s():
     seg = {"move": "cruise", "t_start_s": 0.15, "t_end_s": 0.6, "duration_s": 0.45,
            "axes": {"rho_1": {"max_speed_rad_s": 2 * math.pi * 50, "max_speed_rpm": 3000.0,
                               "rms_torque_Nm": 1.0, "peak_torque_Nm": 2.0,
                               "max_accel_rad_s2": 5.0}}}
-    lines = segment_table([seg])
-    assert "314.2 rad/s (3000 rpm)" in lines[2] and "0.15 - 0.6 s (0.45 s)" in lines[2]
+    lines = _markdown(segment_table([seg])).splitlines()
+    assert "314.2 rad/s (3000 rpm)" in lines[4] and "0.15 - 0.6 s (0.45 s)" in lines[4]
     assert speed_text(2 * math.pi) == "6.283 rad/s (60 rpm)"
     assert RPM_PER_RAD_S * 2 * math.pi == pytest.approx(60.0)
 
@@ -135,13 +141,15 @@ def test_check_table_says_low_reserve_and_the_html_colours_it():
              "allowed_pct": 100.0, "ok": u <= 100, "low_reserve": 95 < u <= 100,
              "source": "estimate", "cycle": "a+b"}
             for n, u in (("thermal", 99.99), ("rms_torque", 50.0), ("peak_torque", 120.0))]
-    lines = check_table(rows, 5.0)
+    t = check_table(rows, 5.0)
+    lines = _markdown(t).splitlines()[2:]
     assert "| 99.99 | 100 | 0.01 | ok, low reserve | estimate | a+b |" in lines[2]
     assert "| ok |" in lines[3] and "**FAIL**" in lines[4]
-    html = markdown_to_html("\n".join(lines), ".")
-    assert "<td class='warn'>ok, low reserve</td>" in html
-    assert "<td class='ok'>ok</td>" in html
-    assert "<td class='fail'><strong>FAIL</strong></td>" in html
+    html = html_report(Document("t", (t,)), ".")
+    assert '<td class="warn">ok, low reserve</td>' in html
+    assert '<td class="ok">ok</td>' in html
+    assert '<td class="fail"><strong>FAIL</strong></td>' in html
+    assert html.count("<td class=") == 3  # no other cell coloured
     assert verdict_class("fails rms_torque by 3 %-points") == "fail"
     assert verdict_class("0.5 N.m") is None
 
@@ -167,6 +175,7 @@ def test_study_report_warns_on_low_reserve(study_result):
     the report and the console."""
     from og5_fmi.report import study_verdict
     from og5_fmi.report.markdown import study_markdown
+    from og5_fmi.study.result import StudySummary
     from og5_fmi.study.verdict import verdict_summary
 
     doc = json.loads(json.dumps(study_result.summary.document))
@@ -176,7 +185,7 @@ def test_study_report_warns_on_low_reserve(study_result):
         a["low_reserve"] = [n for n, c in a["checks"].items() if c["ok"]]
     doc["margins"]["reserve_pct"] = 100.0
     doc.update(verdict_summary(doc, None, 100.0))  # the verdict over the flagged checks
-    md = study_markdown(doc, study_result.sizing, study_result.selection)
+    md = study_markdown(StudySummary.of(doc), study_result.sizing, study_result.selection)
     assert "**Warning: low reserve.**" in md and "ok, low reserve" in md
     assert "warning: low reserve" in study_verdict(doc, "out")
     plain = study_markdown(study_result.summary, study_result.sizing, study_result.selection)
@@ -275,7 +284,7 @@ def test_docs_summary_documents_every_key(study_result):
     from og5_fmi.sizing import CHECK_NAMES
     from og5_fmi.sizing.amplifier import load_drives
 
-    summary = study_result.summary
+    summary = study_result.summary.document  # the JSON document: dicts all the way down
     sheets = summary["datasheets"]
     dynamic = {*summary["cases"], *summary["axes"], *CHECK_NAMES,
                *load_catalog(None).names(), *(d.name for d in load_drives()),
@@ -444,6 +453,7 @@ def test_report_takes_extra_sections_and_drive_sheets(study_result):
     """A part's checks plug in as a section through the generic check table; a drive data
     sheet in the summary gets its section and counts in the estimates caveat."""
     from og5_fmi.report.markdown import study_markdown
+    from og5_fmi.study.result import StudySummary
 
     doc = json.loads(json.dumps(study_result.summary.document))
     doc["datasheets"]["drives"] = {"D1": {"continuous_current": {
@@ -451,14 +461,15 @@ def test_report_takes_extra_sections_and_drive_sheets(study_result):
     brake = {"name": "holding_brake", "value": 2.0, "limit": 4.0, "unit": "N.m",
              "utilisation_pct": 50.0, "allowed_pct": 100.0, "ok": True, "source": "estimate"}
 
-    def section(summary):
-        return ["## Brake", "", *check_table([brake], summary["margins"]["reserve_pct"]), ""]
+    def brake_section(summary):
+        return [section(2, "Brake", [check_table([brake], summary["margins"]["reserve_pct"])])]
 
-    md = study_markdown(doc, study_result.sizing, study_result.selection, [section])
+    md = study_markdown(StudySummary.of(doc), study_result.sizing, study_result.selection,
+                        [brake_section])
     assert "## Brake" in md and "| holding_brake | 2 N.m | 4 N.m | 50.00 | 100 | 50.00 | ok |" in md
     assert "### Drive D1" in md and "| continuous_current | 4 A | estimate: test |" in md
     base = json.loads(json.dumps(study_result.summary.document))
     base["datasheets"].pop("drives", None)  # the study's own drive sheets, replaced above
-    before = study_markdown(base, study_result.sizing, study_result.selection)
+    before = study_markdown(StudySummary.of(base), study_result.sizing, study_result.selection)
     n = lambda text: [int(x) for x in re.findall(r"(\d+) of the (\d+) catalogue", text)[0]]  # noqa: E731
     assert [a + 1 for a in n(before)] == n(md)

@@ -1,29 +1,50 @@
-"""The study report in Markdown, and the paper's Table I as a text table.
+"""The study report as a document, and the paper's Table I as a text table.
 
-:func:`study_markdown` writes the report with the figures referenced by relative path
-(:func:`og5_fmi.report.html.markdown_to_html` embeds them in the HTML). Every string from a
-configuration or catalogue (motor, drive, case, check and file names, sources, the
-explanations built from them) is escaped once where it is interpolated, with
-:func:`og5_fmi.report.text.md_text`.
+:func:`study_document` builds the report (:class:`~og5_fmi.report.document.Document`) from a
+study's ``summary.json`` document, sizing and selection, the figures referenced by their
+relative paths; :func:`study_markdown` renders it as Markdown
+(:func:`og5_fmi.report.render.markdown_report`; :func:`~og5_fmi.report.render.html_report`
+renders the HTML). Every string from a configuration or catalogue (motor, drive, case, check
+and file names, sources, the explanations built from them) goes in as plain text: the
+templates escape it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 from og5_fmi.model.names import JOINTS
-from og5_fmi.report.electrical import electrical_markdown
-from og5_fmi.report.mechanics import mechanics_markdown
+from og5_fmi.report.document import (
+    Block,
+    Document,
+    Figure,
+    Paragraph,
+    Section,
+    Table,
+    bullets,
+    code,
+    inline,
+    paragraph,
+    section,
+    strong,
+    table,
+)
+from og5_fmi.report.electrical import electrical_sections
+from og5_fmi.report.mechanics import mechanics_sections
+from og5_fmi.report.render import markdown_report
 from og5_fmi.report.tables import check_table, speed_text
 from og5_fmi.report.tables import fmt_value as _fmt
-from og5_fmi.report.text import md_image
-from og5_fmi.report.text import md_text as _e
-from og5_fmi.report.uncertainty import axis_confidence, confidence_headline, uncertainty_markdown
+from og5_fmi.report.uncertainty import axis_confidence, confidence_headline, uncertainty_sections
 
-__all__ = ["check_table", "datasheet_table", "format_table1", "segment_table",
-           "speed_text", "study_markdown"]
+if TYPE_CHECKING:
+    from og5_fmi.study.result import StudySummary
 
-#: Revolutions per minute in one rad/s.
+__all__ = ["SectionWriter", "check_table", "datasheet_table", "format_table1",
+           "segment_table", "speed_text", "study_document", "study_markdown"]
+
+#: A further section of the report: ``f(summary) -> blocks``.
+SectionWriter = Callable[["StudySummary"], list[Block]]
 
 
 def format_table1(rows: dict[str, dict[str, float]], paper: dict[str, dict[str, float]]) -> str:
@@ -43,80 +64,83 @@ def format_table1(rows: dict[str, dict[str, float]], paper: dict[str, dict[str, 
     return "\n".join(lines)
 
 
-def datasheet_table(rows: dict) -> list[str]:
-    """A Markdown data sheet: ``{key: {value, unit, source}}`` as key | value | source,
-    speeds in rad/s and rpm, each source as given (``estimate: ...`` where unpublished)."""
-    lines = ["| quantity | value | source |", "|---|---|---|"]
-    for k, q in rows.items():
-        src = q.get("source") or "not recorded"
-        lines.append(f"| {_e(k)} | {_fmt(q['value'], q['unit'])} | {_e(src)} |")
-    return lines
+def datasheet_table(rows: dict) -> Table:
+    """A data sheet: ``{key: {value, unit, source}}`` as key | value | source, speeds in
+    rad/s and rpm, each source as given (``estimate: ...`` where unpublished)."""
+    return table(["quantity", "value", "source"],
+                 [[k, _fmt(q["value"], q["unit"]), q.get("source") or "not recorded"]
+                  for k, q in rows.items()])
 
 
-def _confidence(summary: dict) -> list[str]:
-    """The verdict's probability, beside the verdict (empty without draws)."""
+def _confidence(summary: Mapping) -> Paragraph | None:
+    """The verdict's probability, beside the verdict (None without draws)."""
     u = summary.get("uncertainty") or {}
     head = confidence_headline(u)
     if not head:
-        return []
-    lines = [f"**How sure: {_e(head)}.** The class and probability per axis are in the "
-             "table; the values to measure first in \"How sure the verdict is\".", ""]
+        return None
     sel = u.get("smallest_suitable")
-    if sel:
-        lines[0] = lines[0].replace(" The class", f" Smallest suitable set: "
-                                    f"{_e(confidence_headline(sel))}. The class", 1)
-    return lines
+    also = f" Smallest suitable set: {confidence_headline(sel)}." if sel else ""
+    return paragraph(strong(f"How sure: {head}."), also, " The class and probability per "
+                     "axis are in the table; the values to measure first in \"How sure the "
+                     "verdict is\".")
 
 
-def _verdict(summary: dict, sizing) -> list[str]:
+def _headline(summary: Mapping) -> Paragraph:
     pc, head = summary["paper_choice"], summary["verdict"]["configured"]
     verdict = "suitable on every axis" if pc["all_ok"] else "NOT suitable on every axis"
     t = pc["tightest"]
-    lines = ["## Verdict on the configured motors", "",
-             f"**{_e(pc['prismatic'])}** (prismatic axes, ball screw) and **{_e(pc['wrist'])}** "
-             f"(wrist), each with its drive: {verdict} over all {head['checks']} checks "
-             "(motor, envelope, drive, bus, mechanics, emergency stop). Tightest: **"
-             f"{_e(t['axis'])} {_e(t['check'])} ({_e(t['group'])}) at "
-             f"{t['utilisation_pct']:.1f} % of an allowed {t['allowed_pct']:g} %**"
-             + ("" if t["margin"] is None else f" (margin {_fmt(t['margin'], t['unit'])})")
-             + ". "
-             f"{summary['verdict']['estimates']} of the {summary['verdict']['values']} data "
-             "values behind it are estimates (see the caveat).", "",
-             *_confidence(summary), *_caveat(summary),
-             "| axis | motor | drive | verdict | how sure | tightest check (any group) | "
-             "utilisation |", "|---|---|---|---|---|---|---|"]
+    return paragraph(
+        strong(pc["prismatic"]), " (prismatic axes, ball screw) and ", strong(pc["wrist"]),
+        f" (wrist), each with its drive: {verdict} over all {head['checks']} checks "
+        "(motor, envelope, drive, bus, mechanics, emergency stop). Tightest: ",
+        strong(f"{t['axis']} {t['check']} ({t['group']}) at {t['utilisation_pct']:.1f} % of "
+               f"an allowed {t['allowed_pct']:g} %"),
+        "" if t["margin"] is None else f" (margin {_fmt(t['margin'], t['unit'])})",
+        f". {summary['verdict']['estimates']} of the {summary['verdict']['values']} data "
+        "values behind it are estimates (see the caveat).")
+
+
+def _verdict_table(summary: Mapping) -> Table:
+    head = summary["verdict"]["configured"]
     drives = summary.get("drives", {}).get("configured", {})
+    rows = []
     for j in JOINTS:
         a, ax = summary["axes"][j], head["axes"].get(j, {})
         tj = ax.get("tightest") or {**a["tightest"], "group": "motor"}
         ok = ax.get("all_ok", a["ok"])
         low = any(c["axis"] == j for c in head["low_reserve"])
-        verdict = ("ok" if ok else "fails") + (", low reserve" if ok and low else "")
-        lines.append(f"| {j} | {_e(a['motor'])} | {_e(drives.get(j, {}).get('drive') or '-')} | "
-                     f"{_e(verdict)} | "
-                     f"{axis_confidence(summary.get('uncertainty'), j) or '-'} | "
-                     f"{_e(tj['check'])} ({_e(tj['group'])}) | "
-                     f"{tj['utilisation_pct']:.1f} % |")
+        rows.append([j, a["motor"], drives.get(j, {}).get("drive") or "-",
+                     ("ok" if ok else "fails") + (", low reserve" if ok and low else ""),
+                     axis_confidence(summary.get("uncertainty"), j) or "-",
+                     f"{tj['check']} ({tj['group']})", f"{tj['utilisation_pct']:.1f} %"])
     if "system" in head["axes"]:
         ts = head["axes"]["system"]["tightest"]
-        lines.append(f"| bus | - | - | {'ok' if head['axes']['system']['all_ok'] else 'fails'}"
-                     f" | nominal only | {_e(ts['check'])} ({_e(ts['group'])}) | "
-                     f"{ts['utilisation_pct']:.1f} % |")
+        rows.append(["bus", "-", "-", "ok" if head["axes"]["system"]["all_ok"] else "fails",
+                     "nominal only", f"{ts['check']} ({ts['group']})",
+                     f"{ts['utilisation_pct']:.1f} %"])
+    return table(["axis", "motor", "drive", "verdict", "how sure",
+                  "tightest check (any group)", "utilisation"], rows)
+
+
+def _drivers(summary: Mapping, sizing) -> Section | None:
+    drivers = summary["paper_choice"].get("drivers") or {}
+    if not drivers:
+        return None
+    items = [inline(strong(f"{j} {f.name}"), f" exceeds its limit by {f.excess:.1f} %-points "
+                    f"({_fmt(f.value, f.unit)} against {_fmt(f.limit, f.unit)}): {d}.")
+             for j, ds in drivers.items()
+             for f, d in zip(sizing[j].failures, ds, strict=True)]
+    return section(3, "What drives the failing checks", [bullets(items)])
+
+
+def _verdict(summary: StudySummary, sizing) -> Section:
     moves = summary.get("drive_moves") or []
-    lines += ["", *[f"- drive moved: {_e(m)}" for m in moves], *([""] if moves else []),
-              *_reserve_warnings(summary)]
-    drivers = pc.get("drivers") or {}
-    if drivers:
-        lines += ["### What drives the failing checks", ""]
-        for j, ds in drivers.items():
-            for f, d in zip(sizing[j].failures, ds, strict=True):
-                lines.append(f"- **{j} {_e(f.name)}** exceeds its limit by {f.excess:.1f} "
-                             f"%-points ({_fmt(f.value, f.unit)} against "
-                             f"{_fmt(f.limit, f.unit)}): {_e(d)}.")
-        lines.append("")
-    figs = summary["figures"]
-    return lines + [md_image("utilisation", figs["utilisation"]), "",
-                    md_image("torque-speed", figs["torque_speed"]), ""]
+    figs = summary.figures
+    return section(2, "Verdict on the configured motors", [
+        _headline(summary), _confidence(summary), _caveat(summary), _verdict_table(summary),
+        bullets(f"drive moved: {m}" for m in moves) if moves else None,
+        *_reserve_warnings(summary), _drivers(summary, sizing),
+        Figure("utilisation", figs.utilisation), Figure("torque-speed", figs.torque_speed)])
 
 
 #: The catalogue key each check's limit is read from (motor, gear or screw data).
@@ -141,21 +165,22 @@ def _limit_source(summary: dict, motor: str, check: str) -> str:
     return "estimate" if src.startswith("estimate") else f"{key}: {src}"
 
 
-def _reserve_warnings(summary: dict) -> list[str]:
+def _reserve_warnings(summary: Mapping) -> list[Block]:
     """A warning per passing check (of any group) with less than the configured reserve."""
     reserve = summary["margins"].get("reserve_pct", 0.0)
     warn = summary["verdict"]["configured"]["low_reserve"]
     if not warn:
         return []
-    lines = [f"**Warning: low reserve.** These checks pass with less than {reserve:g} "
-             "%-points left to their allowed utilisation (`[margins] reserve`):", ""]
-    lines += [f"- {c['axis']} {_e(c['check'])} ({_e(c['group'])}): "
-              f"{c['utilisation_pct']:.2f} % of an allowed {c['allowed_pct']:g} % "
-              f"({c['allowed_pct'] - c['utilisation_pct']:.2f} %-points left)" for c in warn]
-    return lines + [""]
+    return [paragraph(strong("Warning: low reserve."), f" These checks pass with less than "
+                      f"{reserve:g} %-points left to their allowed utilisation (",
+                      code("[margins] reserve"), "):"),
+            bullets(f"{c['axis']} {c['check']} ({c['group']}): "
+                    f"{c['utilisation_pct']:.2f} % of an allowed {c['allowed_pct']:g} % "
+                    f"({c['allowed_pct'] - c['utilisation_pct']:.2f} %-points left)"
+                    for c in warn)]
 
 
-def _caveat(summary: dict) -> list[str]:
+def _caveat(summary: Mapping) -> Paragraph:
     """The estimates caveat: how many of the catalogue values behind the verdict are
     estimates, and what that means for it."""
     sheets = summary.get("datasheets", {})
@@ -163,229 +188,236 @@ def _caveat(summary: dict) -> list[str]:
                sheets.get("ball_screw", {})]
     vals = [q for e in entries for q in e.values()]
     est = sum(1 for q in vals if str(q.get("source", "")).startswith("estimate"))
-    return [f"**Caveat: estimates.** {est} of the {len(vals)} catalogue values behind this "
-            "report (data sheets below) are estimates, not published figures, and the "
-            "machine's masses and "
-            f"inertias come from {_e(summary['machine_file'])} (estimates where its sources "
-            "say so). A verdict is only as good as these values: a check close to its limit "
-            "can change with the real data sheet, so read it with the reserve column and "
-            "confirm the values marked estimate before a choice is signed off.", ""]
+    return paragraph(
+        strong("Caveat: estimates."), f" {est} of the {len(vals)} catalogue values behind "
+        "this report (data sheets below) are estimates, not published figures, and the "
+        f"machine's masses and inertias come from {summary['machine_file']} (estimates where "
+        "its sources say so). A verdict is only as good as these values: a check close to "
+        "its limit can change with the real data sheet, so read it with the reserve column "
+        "and confirm the values marked estimate before a choice is signed off.")
 
 
-def _datasheets(summary: dict) -> list[str]:
+def _datasheets(summary: Mapping) -> list[Block]:
     """A data sheet per motor (with its gear) and for the ball screw, each value's source."""
     sheets = summary.get("datasheets")
     if not sheets:
         return []
-    lines = ["## Data sheets", "",
-             "Values as read from the catalogue "
-             f"{_e(summary.get('catalog_file') or 'og5_fmi/data/motors.toml')}, SI units, "
-             "with their sources (`estimate: ...` where no published value exists).", ""]
-    for name, rows in sheets.get("motors", {}).items():
-        lines += [f"### {_e(name)}", "", *datasheet_table(rows), ""]
-    for name, rows in sheets.get("drives", {}).items():  # drives (amplifiers), when sized
-        lines += [f"### Drive {_e(name)}", "", *datasheet_table(rows), ""]
+    blocks: list[Block] = [paragraph(
+        "Values as read from the catalogue "
+        f"{summary.get('catalog_file') or 'og5_fmi/data/motors.toml'}, SI units, with their "
+        "sources (", code("estimate: ..."), " where no published value exists).")]
+    blocks += [section(3, name, [datasheet_table(rows)])
+               for name, rows in sheets.get("motors", {}).items()]
+    blocks += [section(3, f"Drive {name}", [datasheet_table(rows)])  # drives, when sized
+               for name, rows in sheets.get("drives", {}).items()]
     if sheets.get("ball_screw"):
-        lines += ["### Ball screw (prismatic axes)", "",
-                  *datasheet_table(sheets["ball_screw"]), ""]
-    return lines
+        blocks.append(section(3, "Ball screw (prismatic axes)",
+                              [datasheet_table(sheets["ball_screw"])]))
+    return [section(2, "Data sheets", blocks)]
 
 
-def segment_table(segments: list[dict]) -> list[str]:
+def segment_table(segments: list[dict]) -> Table:
     """The duty-cycle segment table of one case: per move and axis, its time, the max
     motor speed (rad/s and rpm), RMS and peak motor torque and max motor acceleration."""
-    lines = ["| move | time | axis | max motor speed | RMS torque | peak torque | "
-             "max motor acceleration |", "|---|---|---|---|---|---|---|"]
+    rows = []
     for seg in segments:
         when = (f"{seg['t_start_s']:.4g} - {seg['t_end_s']:.4g} s "
                 f"({seg['duration_s']:.4g} s)")
         for j, a in seg["axes"].items():
-            lines.append(f"| {_e(seg['move'])} | {when} | {j} | {speed_text(a['max_speed_rad_s'])}"
-                         f" | {_fmt(a['rms_torque_Nm'], 'N.m')} | "
-                         f"{_fmt(a['peak_torque_Nm'], 'N.m')} | "
-                         f"{_fmt(a['max_accel_rad_s2'], 'rad/s2')} |")
+            rows.append([seg["move"], when, j, speed_text(a["max_speed_rad_s"]),
+                         _fmt(a["rms_torque_Nm"], "N.m"), _fmt(a["peak_torque_Nm"], "N.m"),
+                         _fmt(a["max_accel_rad_s2"], "rad/s2")])
             when = ""
-    return lines
+    return table(["move", "time", "axis", "max motor speed", "RMS torque", "peak torque",
+                  "max motor acceleration"], rows)
 
 
-def _thermal(summary: dict) -> list[str]:
-    fig = summary["figures"].get("thermal")
-    if not fig:
-        return []
-    return ["## Hot-spot temperature over the repeated duty", "",
-            "The thermal check's two-node model (`og5_fmi.sizing.thermal`): the winding "
-            "(time constant tau_w, resistance R_wh to the housing) over the housing (tau_h, "
-            "R_ha to the ambient), heated by the copper loss 1.5 R(T) I^2 with the winding "
-            "resistance at its own temperature (copper, 0.00393 1/K from 20 C) and by the "
-            "speed-dependent iron and friction loss at the housing. Left: the peak winding "
-            "and housing temperature of each run of the duty from ambient; right: one "
-            "period of the periodic steady state, whose hottest winding sample the check "
-            "compares with the max winding temperature: utilisation = (T_hot - T_amb) / "
-            "(T_max - T_amb). The data are estimates from the S1 rating where no data sheet "
-            "gives them (data sheets below).", "", md_image("hot-spot temperature", fig), ""]
+_THERMAL_TEXT = (
+    "The thermal check's two-node model (", code("og5_fmi.sizing.thermal"), "): the winding "
+    "(time constant tau_w, resistance R_wh to the housing) over the housing (tau_h, "
+    "R_ha to the ambient), heated by the copper loss 1.5 R(T) I^2 with the winding "
+    "resistance at its own temperature (copper, 0.00393 1/K from 20 C) and by the "
+    "speed-dependent iron and friction loss at the housing. Left: the peak winding "
+    "and housing temperature of each run of the duty from ambient; right: one "
+    "period of the periodic steady state, whose hottest winding sample the check "
+    "compares with the max winding temperature: utilisation = (T_hot - T_amb) / "
+    "(T_max - T_amb). The data are estimates from the S1 rating where no data sheet "
+    "gives them (data sheets below).")
 
 
-def _checks(summary: dict) -> list[str]:
-    lines = ["## Checks per axis", "",
-             "Each utilisation beside its allowed value (`[margins]`); the reserve is what "
-             "is left to the allowed utilisation, and a passing check with less than "
-             f"{summary['margins'].get('reserve_pct', 0):g} %-points of it is flagged "
-             "(`[margins] reserve`).", ""]
+def _thermal(summary: StudySummary) -> list[Block]:
+    return [section(2, "Hot-spot temperature over the repeated duty", [
+        paragraph(*_THERMAL_TEXT), Figure("hot-spot temperature", summary.figures.thermal)])]
+
+
+def _checks(summary: Mapping) -> Section:
+    reserve = summary["margins"].get("reserve_pct")
+    blocks: list[Block] = [paragraph(
+        "Each utilisation beside its allowed value (", code("[margins]"), "); the reserve is "
+        "what is left to the allowed utilisation, and a passing check with less than "
+        f"{summary['margins'].get('reserve_pct', 0):g} %-points of it is flagged (",
+        code("[margins] reserve"), ").")]
     for j in JOINTS:
         a = summary["axes"][j]
         rows = [{"name": n, **c, "source": _limit_source(summary, a["motor"], n)}
                 for n, c in a["checks"].items()]
-        lines += [f"### {j}: {_e(a['motor'])}", ""]
-        lines += check_table(rows, summary["margins"].get("reserve_pct")) + [""]
-    return lines
+        blocks.append(section(3, f"{j}: {a['motor']}", [check_table(rows, reserve)]))
+    return section(2, "Checks per axis", blocks)
 
 
-def _selection(summary: dict, selection) -> list[str]:
+_SELECTION_TEXT = (
+    "Every catalogue candidate is verified in its own closed loop over every case (the "
+    "candidate on its family's axes, the configured motors on the others), with the drive it "
+    "gets (the smallest whose checks pass on the loop's currents with the reserve to spare, "
+    "moved up and run again when not) and, on the prismatic axes, with each screw lead of the "
+    "mechanics data; the smallest motor that follows and passes every check of its axis "
+    "(motor, drive, mechanics) with some lead is selected, with its best lead. The selected "
+    "set is then run together, each motor with its drive and lead, on its own bus, and an "
+    "axis that fails there moves up to the next larger candidate.")
+
+
+def _selection_row(j: str, sel: dict) -> list[str]:
+    v = sel["verified_closed_loop"]
+    c = sel["candidates"].get(sel["selected"] or "", {})
+    tight = f"{c['tightest']} {c['utilisation_pct']:.1f} %" if c else "-"
+    chosen = (f"{sel['selected']}, {c.get('drive') or '-'}"
+              + (f", {c['transmission']}" if c.get("transmission") else "")
+              if sel["selected"] else "none")
+    ver = (f"{v['motor']} with {v.get('drive') or '-'}"
+           + (f", {v['transmission']}" if v.get("transmission") else "")
+           + f": {v['verdict']} (tightest {v['tightest']} {v['utilisation_pct']:.1f} %)"
+           if v else "-")
+    return [j, chosen, tight, ver]
+
+
+def _selection(summary: Mapping, selection) -> list[Block]:
     if not selection:
         return []
-    lines = ["## Smallest suitable catalogue motor per axis", "",
-             "Every catalogue candidate is verified in its own closed loop over every "
-             "case (the candidate on its family's axes, the configured motors on the "
-             "others), with the drive it gets (the smallest whose checks pass on the loop's "
-             "currents with the reserve to spare, moved up and run again when not) and, on "
-             "the prismatic axes, with each screw lead of the mechanics data; the smallest "
-             "motor that follows and passes every check of its axis (motor, drive, mechanics) "
-             "with some lead is selected, with its best lead. The selected set is then run "
-             "together, each motor with its drive and lead, on its own bus, and an axis that "
-             "fails there moves up to the next larger candidate.", "",
-             "| axis | selected (motor, drive) | tightest (every check) | verified in closed "
-             "loop |", "|---|---|---|---|"]
-    for j in JOINTS:
-        sel = summary["selection"][j]
-        v = sel["verified_closed_loop"]
-        c = sel["candidates"].get(sel["selected"] or "", {})
-        tight = (f"{_e(c['tightest'])} {c['utilisation_pct']:.1f} %" if c else "-")
-        chosen = (f"{_e(sel['selected'])}, {_e(c.get('drive') or '-')}"
-                  + (f", {_e(c['transmission'])}" if c.get("transmission") else "")
-                  if sel["selected"] else "none")
-        ver = (f"{_e(v['motor'])} with {_e(v.get('drive') or '-')}"
-               + (f", {_e(v['transmission'])}" if v.get("transmission") else "")
-               + f": {_e(v['verdict'])} "
-               f"(tightest {_e(v['tightest'])} {v['utilisation_pct']:.1f} %)" if v else "-")
-        lines.append(f"| {j} | {chosen} | {tight} | {ver} |")
     moves = summary.get("selection_moves") or []
-    if moves:
-        lines += ["", "Moves made in the closed-loop verification:", ""]
-        lines += [f"- {_e(m)}" for m in moves]
-    lines += ["", "Every candidate in its own closed loop (worst over the cases):", ""]
-    for j in JOINTS:
-        lines += _candidates_table(j, summary["selection"][j]["candidates"])
-    return lines
+    return [section(2, "Smallest suitable catalogue motor per axis", [
+        paragraph(_SELECTION_TEXT),
+        table(["axis", "selected (motor, drive)", "tightest (every check)",
+               "verified in closed loop"],
+              [_selection_row(j, summary["selection"][j]) for j in JOINTS]),
+        *([paragraph("Moves made in the closed-loop verification:"), bullets(moves)]
+          if moves else []),
+        paragraph("Every candidate in its own closed loop (worst over the cases):"),
+        *(_candidates_table(j, summary["selection"][j]["candidates"]) for j in JOINTS)])]
 
 
-def _candidates_table(joint: str, cands: dict) -> list[str]:
+def _candidates_table(joint: str, cands: dict) -> Section:
     """One joint's candidates: closed-loop peak and RMS motor torque, speed, tracking."""
     track = "m" if joint.startswith("rho") else "rad"
-    lines = [f"#### {joint}", "", "| candidate | drive, transmission | peak torque | RMS torque "
-             "(worst case, motion only, no dwell) | max speed | max tracking error | tightest | "
-             "verdict |", "|---|---|---|---|---|---|---|---|"]
+    rows = []
     for name, c in cands.items():
         f = c.get("closed_loop")
-        figs = ("- | - | - | -" if f is None else
-                f"{_fmt(f['peak_torque_Nm'], 'N.m')} | {_fmt(f['rms_torque_Nm'], 'N.m')} | "
-                f"{_fmt(f['max_speed_rad_s'], 'rad/s')} | "
-                f"{_fmt(f['max_tracking_error'], track)}")
-        tight = "-" if c["tightest"] is None else \
-            f"{_e(c['tightest'])} {c['utilisation_pct']:.1f} %"
+        figs = (["-"] * 4 if f is None else
+                [_fmt(f["peak_torque_Nm"], "N.m"), _fmt(f["rms_torque_Nm"], "N.m"),
+                 _fmt(f["max_speed_rad_s"], "rad/s"), _fmt(f["max_tracking_error"], track)])
+        tight = "-" if c["tightest"] is None else f"{c['tightest']} {c['utilisation_pct']:.1f} %"
         how = ", ".join(x for x in (c.get("drive"), c.get("transmission")) if x) or "-"
         others = "; ".join(f"{k}: {o['verdict']}" for k, o in c.get("options", {}).items())
-        lines.append(f"| {_e(name)} | {_e(how)} | {figs} | {tight} | "
-                     f"{_e(c['verdict'] + (f' (other leads: {others})' if others else ''))} |")
-    return lines + [""]
+        rows.append([name, how, *figs, tight,
+                     c["verdict"] + (f" (other leads: {others})" if others else "")])
+    return section(4, joint, [table(
+        ["candidate", "drive, transmission", "peak torque",
+         "RMS torque (worst case, motion only, no dwell)", "max speed", "max tracking error",
+         "tightest", "verdict"], rows)])
 
 
 def _duty_text(duty: dict | None) -> str:
     """The ``[duty]`` of the config in words."""
     if not duty or duty.get("mode", "continuous") == "continuous":
         return "each case repeated continuously with its dwell, sized on the worst case"
-    return ("a mix of " + " + ".join(f"{_e(k)} x{w}" for k, w in duty["weights"].items())
+    return ("a mix of " + " + ".join(f"{k} x{w}" for k, w in duty["weights"].items())
             + " runs, repeated")
 
 
-def _duty_cycles(summary: dict) -> list[str]:
+def _duty_row(name: str, c: dict) -> list[str]:
+    eb = c["energy_balance"]
+    ebs = (f"{eb['max_abs_residual_J']:.2g} J ({eb['max_abs_residual_rel']:.1e} of "
+           "max abs(Delta E))" if eb and "max_abs_residual_J" in eb else "-")
+    cm = c["cosim_vs_monolithic"]
+    if not cm:
+        return [name, f"{c['duration_s']:.3f} s", ebs, "-", "-"]
+    tq = max(cm["torque_rms_diff_rel_peak"].values())
+    te = ", ".join(f"{j} {cm['tracking_error_diff'][j]:.1e}" for j in JOINTS)
+    return [name, f"{c['duration_s']:.3f} s", ebs, f"{tq:.2%}", te]
+
+
+def _duty_cycles(summary: StudySummary) -> Section:
     cfg = summary["config"]
-    lines = ["## Duty cycles", "",
-             f"Closed-loop co-simulation at dt = {cfg['dt'] * 1e3:g} ms, a dwell of "
-             f"{cfg['dwell']:g} s after each cycle; RMS, S1, thermal and drive continuous "
-             f"checks over the duty: {_duty_text(cfg.get('duty'))} (each such check names "
-             "what it averages over in the tables).", "",
-             "The energy balance residual is max over the path of |W - Delta E - W_friction| "
-             "(actuator work against the change of kinetic plus potential energy, exact "
-             "quadrature), the quantity the dynamics figures plot.", "",
-             "| case | duration | energy balance residual | co-sim vs monolithic: torque RMS "
-             "diff / peak | tracking error diff |", "|---|---|---|---|---|"]
-    for name, c in summary["cases"].items():
-        eb = c["energy_balance"]
-        ebs = (f"{eb['max_abs_residual_J']:.2g} J ({eb['max_abs_residual_rel']:.1e} of "
-               "max abs(Delta E))" if eb and "max_abs_residual_J" in eb else "-")
-        cm = c["cosim_vs_monolithic"]
-        if cm:
-            tq = max(cm["torque_rms_diff_rel_peak"].values())
-            te = ", ".join(f"{j} {cm['tracking_error_diff'][j]:.1e}" for j in JOINTS)
-            lines.append(f"| {_e(name)} | {c['duration_s']:.3f} s | {ebs} | {tq:.2%} | "
-                         f"{te} |")
-        else:
-            lines.append(f"| {_e(name)} | {c['duration_s']:.3f} s | {ebs} | - | - |")
-    return lines + [""]
+    return section(2, "Duty cycles", [
+        paragraph(f"Closed-loop co-simulation at dt = {cfg['dt'] * 1e3:g} ms, a dwell of "
+                  f"{cfg['dwell']:g} s after each cycle; RMS, S1, thermal and drive continuous "
+                  f"checks over the duty: {_duty_text(cfg.get('duty'))} (each such check names "
+                  "what it averages over in the tables)."),
+        paragraph("The energy balance residual is max over the path of |W - Delta E - "
+                  "W_friction| (actuator work against the change of kinetic plus potential "
+                  "energy, exact quadrature), the quantity the dynamics figures plot."),
+        table(["case", "duration", "energy balance residual",
+               "co-sim vs monolithic: torque RMS diff / peak", "tracking error diff"],
+              [_duty_row(name, c) for name, c in summary["cases"].items()]),
+        *(_case(name, summary["cases"][name], figs.files())
+          for name, figs in summary.figures.cases.items())])
 
 
-def _case(name: str, case: dict, figures: list[str]) -> list[str]:
-    lines = [f"### {_e(name)}", ""]
+def _case(name: str, case: dict, figures: Sequence[str]) -> Section:
+    blocks: list[Block] = []
     if case.get("segments"):
-        lines += ["Duty-cycle segments (closed loop; motor acceleration = N q_ddot):", "",
-                  *segment_table(case["segments"]), "", "Whole cycle:", ""]
-    lines += ["| axis | peak torque | RMS torque (motion only, no dwell) | max speed | "
-              "peak load | max tracking "
-             "error |", "|---|---|---|---|---|---|"]
+        blocks += [paragraph("Duty-cycle segments (closed loop; motor acceleration = N q_ddot):"),
+                   segment_table(case["segments"]), paragraph("Whole cycle:")]
+    rows = []
     for j in JOINTS:
         a = case["axes"][j]
         unit = ("N", "m") if j.startswith("rho") else ("N.m", "rad")
-        lines.append(f"| {j} | {_fmt(a['peak_torque_Nm'], 'N.m')} | "
-                     f"{_fmt(a['rms_torque_Nm'], 'N.m')} | "
-                     f"{_fmt(a['max_speed_rad_s'], 'rad/s')} | "
-                     f"{_fmt(a['peak_load_effort'], unit[0])} | "
-                     f"{_fmt(a['max_tracking_error'], unit[1])} |")
-    return lines + [""] + [md_image(f, f) for f in figures] + [""]
+        rows.append([j, _fmt(a["peak_torque_Nm"], "N.m"), _fmt(a["rms_torque_Nm"], "N.m"),
+                     _fmt(a["max_speed_rad_s"], "rad/s"), _fmt(a["peak_load_effort"], unit[0]),
+                     _fmt(a["max_tracking_error"], unit[1])])
+    blocks.append(table(["axis", "peak torque", "RMS torque (motion only, no dwell)",
+                         "max speed", "peak load", "max tracking error"], rows))
+    return section(3, name, [*blocks, *(Figure(f, f) for f in figures)])
 
 
-def study_markdown(summary: dict, sizing, selection,
-                   extra_sections: Sequence[Callable[[dict], list[str]]] = ()) -> str:
-    """The study report in Markdown (figures referenced by their relative paths).
+_FILES = bullets([
+    inline(code("summary.json"), ": every figure of this report (schema in docs/summary.md)"),
+    inline(code("timeseries/<case>.csv"), ": closed-loop time series per case and axis"),
+    inline(code("figures/"), ": the figures above")])
+
+
+def study_document(summary: StudySummary, sizing, selection,
+                   extra_sections: Sequence[SectionWriter] = ()) -> Document:
+    """The study report as a document (figures referenced by their relative paths).
 
     Parameters
     ----------
-    summary : dict
-        The ``summary.json`` document (:func:`og5_fmi.study.study_summary`).
+    summary : StudySummary
+        The ``summary.json`` document (:func:`og5_fmi.study.study_summary`) with its figure
+        paths (:class:`~og5_fmi.study.result.StudySummary`).
     sizing : dict of AxisSizing
         The configured motors' sizing per joint.
     selection : dict of Selection
         The selection per joint (empty: no selection section); the closed-loop
         verification is read from ``summary``.
     extra_sections : sequence of callable
-        Further sections, each ``f(summary) -> lines`` (e.g. a part's checks through
-        :func:`check_table`), placed after the data sheets.
+        Further sections, each ``f(summary) -> blocks`` (e.g. a section holding a part's
+        checks through :func:`check_table`), placed after the data sheets.
     """
-    lines = ["# Orthoglide 5-axis: drive sizing study", "",
-             f"og5-fmi {summary['og5_fmi_version']}, generated {summary['generated_utc']}. "
-             f"Machine parameters: {_e(summary['machine_file'])}.", ""]
-    lines += _verdict(summary, sizing) + uncertainty_markdown(summary)
-    lines += _checks(summary)
-    lines += _thermal(summary) + _datasheets(summary)
-    lines += electrical_markdown(summary)
-    lines += mechanics_markdown(summary)
-    for section in extra_sections:
-        lines += section(summary)
-    lines += _selection(summary, selection)
-    lines += _duty_cycles(summary)
-    for name, figs in summary["figures"]["cases"].items():
-        lines += _case(name, summary["cases"][name], figs)
-    lines += ["## Files", "",
-              "- `summary.json`: every figure of this report (schema in docs/summary.md)",
-              "- `timeseries/<case>.csv`: closed-loop time series per case and axis",
-              "- `figures/`: the figures above", ""]
-    return "\n".join(lines)
+    intro = paragraph(f"og5-fmi {summary['og5_fmi_version']}, generated "
+                      f"{summary['generated_utc']}. Machine parameters: "
+                      f"{summary['machine_file']}.")
+    blocks: list[Block] = [intro, _verdict(summary, sizing), *uncertainty_sections(summary),
+                           _checks(summary), *_thermal(summary), *_datasheets(summary),
+                           *electrical_sections(summary), *mechanics_sections(summary)]
+    for extra in extra_sections:
+        blocks += extra(summary)
+    blocks += [*_selection(summary, selection), _duty_cycles(summary),
+               section(2, "Files", [_FILES])]
+    return Document("Orthoglide 5-axis: drive sizing study", tuple(blocks))
+
+
+def study_markdown(summary: StudySummary, sizing, selection,
+                   extra_sections: Sequence[SectionWriter] = ()) -> str:
+    """The study report in Markdown (:func:`study_document` rendered by
+    :func:`~og5_fmi.report.render.markdown_report`)."""
+    return markdown_report(study_document(summary, sizing, selection, extra_sections))

@@ -31,8 +31,8 @@ from og5_fmi.report.figures import (
     torque_speed_figure,
     utilisation_figure,
 )
-from og5_fmi.report.html import markdown_to_html
-from og5_fmi.report.markdown import study_markdown
+from og5_fmi.report.markdown import study_document
+from og5_fmi.report.render import html_report, markdown_report
 from og5_fmi.report.system import write_system
 from og5_fmi.report.text import plot_text
 from og5_fmi.report.uncertainty import tornado_figure
@@ -47,8 +47,8 @@ _LAST = ("summary.json", "report.md", "report.html")
 
 
 def figure_files(figures) -> list[str]:
-    """The relative paths of every figure a study writes (every path in
-    ``summary["figures"]``, however nested): the only files ``report.html`` embeds."""
+    """Every path in a ``summary.json``'s ``figures`` block, however nested (an earlier
+    run's figures; this run's are :meth:`~og5_fmi.study.result.FigurePaths.files`)."""
     if isinstance(figures, str):
         return [figures]
     items = figures.values() if isinstance(figures, dict) else figures
@@ -113,11 +113,11 @@ def _write_tornado(summary: StudySummary, stage: Path) -> None:
 
 def _write_report(result: StudyResult, stage: Path) -> None:
     summary = result.summary
-    md = study_markdown(summary, result.sizing, result.selection)
+    doc = study_document(summary, result.sizing, result.selection)
     atomic_write_text(stage / "summary.json", summary.to_json())
-    atomic_write_text(stage / "report.md", md)
+    atomic_write_text(stage / "report.md", markdown_report(doc))
     atomic_write_text(stage / "report.html",
-                      markdown_to_html(md, stage, figures=summary.figures.files()))
+                      html_report(doc, stage, figures=summary.figures.files()))
 
 
 def _previous_study_files(out: Path) -> list[str]:

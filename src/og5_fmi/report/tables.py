@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from og5_fmi.report.text import md_text as _e
+from og5_fmi.report.document import Span, Table, strong, table
 
 __all__ = ["check_table", "checks_of", "fmt_value", "speed_text"]
 
@@ -31,14 +31,14 @@ def speed_text(w: float) -> str:
     return f"{w:.4g} rad/s ({w * _RPM:.4g} rpm)"
 
 
-def _check_verdict(c: dict) -> str:
+def _check_verdict(c: dict) -> str | Span:
     if not c["ok"]:
-        return "**FAIL**"
+        return strong("FAIL")
     return "ok, low reserve" if c.get("low_reserve") else "ok"
 
 
-def check_table(checks: list[dict], reserve: float | None = None) -> list[str]:
-    """A Markdown table of sizing checks, one row each (any check of any part).
+def check_table(checks: list[dict], reserve: float | None = None) -> Table:
+    """A table of sizing checks, one row each (any check of any part).
 
     Parameters
     ----------
@@ -52,19 +52,16 @@ def check_table(checks: list[dict], reserve: float | None = None) -> list[str]:
 
     Returns
     -------
-    list of str
-        Lines; the verdict column reads ``ok``, ``ok, low reserve`` or ``**FAIL**``.
+    Table
+        The verdict column reads ``ok``, ``ok, low reserve`` or **FAIL** (bold).
     """
     head = "verdict" + (f" (low reserve: < {reserve:g})" if reserve is not None else "")
-    lines = [f"| check | value | limit | utilisation [%] | allowed [%] | reserve [%-points] | "
-             f"{head} | source of the limit | worst in |", "|---|---|---|---|---|---|---|---|---|"]
+    rows = []
     for c in checks:
         res = c["allowed_pct"] - c["utilisation_pct"]
-        lines.append(f"| {_e(c['name'])} | {fmt_value(c['value'], c['unit'])} | "
-                     f"{fmt_value(c['limit'], c['unit'])} | {c['utilisation_pct']:.2f} | "
-                     f"{c['allowed_pct']:g} | {res:.2f} | {_check_verdict(c)} | "
-                     f"{_e(c.get('source') or '-')} | "
-                     f"{_e(c.get('basis') or c.get('cycle') or '-')} |")
-    return lines
-
-
+        rows.append([c["name"], fmt_value(c["value"], c["unit"]),
+                     fmt_value(c["limit"], c["unit"]), f"{c['utilisation_pct']:.2f}",
+                     f"{c['allowed_pct']:g}", f"{res:.2f}", _check_verdict(c),
+                     c.get("source") or "-", c.get("basis") or c.get("cycle") or "-"])
+    return table(["check", "value", "limit", "utilisation [%]", "allowed [%]",
+                  "reserve [%-points]", head, "source of the limit", "worst in"], rows)

@@ -1,26 +1,36 @@
 """User strings made safe for where the report puts them: Markdown, figure text, the console.
 
-Names from a configuration or a catalogue (motors, cases, files) are data, never markup:
-every report writer passes them through one of these functions once, at the place it
-interpolates them, so a shared configuration cannot inject Markdown or HTML into
-``report.md`` / ``report.html``, mathtext into a figure, or escape sequences into a
-terminal.
+Names from a configuration or a catalogue (motors, cases, files) are data, never markup.
+The report's Markdown template escapes every text it writes with :func:`md_text` (and the
+start of a block with :func:`md_lead`, code with :func:`md_code`), only where Markdown would
+read a character as markup, so ``report.md`` reads as it is written; the HTML template
+escapes with Jinja2's autoescape. Figure text goes through :func:`plot_text` (no mathtext),
+console text through :func:`console_text` (no escape sequences).
 """
 
 from __future__ import annotations
 
 import re
 
-__all__ = ["console_text", "md_image", "md_text", "plot_text"]
+__all__ = ["console_text", "md_code", "md_lead", "md_target", "md_text", "plot_text"]
 
-#: Characters that start or end markup anywhere in a line (the report's Markdown subset,
-#: CommonMark/GFM inline markup, raw HTML and entities, math): backslash-escaped.
-_MD_SPECIAL = re.compile(r"([\\`*\[\]()<>#|~&!$])")
+#: Characters that are markup anywhere in a line (code, emphasis, strikethrough, math,
+#: headings): backslash-escaped.
+_MD_SPECIAL = re.compile(r"([\\`*~$#])")
+#: In a link's or image's text, brackets too (they would end it).
+_MD_LINK = re.compile(r"([\\`*~$#\[\]])")
+#: What is markup only before what follows: ``<`` opening raw HTML or an autolink (not
+#: before a blank: ``< 5``), ``&`` an entity.
+_MD_BEFORE = re.compile(r"<(?=\S)|&(?=[A-Za-z0-9#])")
+#: ``](`` closing the text of a link or image (with no ``[`` at the start of a block,
+#: :func:`md_lead`, there is no link definition for any other form of link).
+_MD_CLOSE = re.compile(r"\](?=\()")
 #: An underscore that can open or close emphasis: not between two letters or digits
 #: (``holding_brake`` stays as it is; CommonMark never reads an intraword ``_`` as markup).
 _MD_UNDERSCORE = re.compile(r"(?<![^\W_])_|_(?![^\W_])")
-#: Characters that are markup only at the start of a line (lists, headings, quotes).
-_MD_LEADING = re.compile(r"^([-+=])")
+#: What is markup only at the start of a block: a list item (``-``, ``+``, ``1.``, ``1)``),
+#: a thematic break (``---``), a quote, a link definition or task box (``[``).
+_MD_LEADING = re.compile(r"^(-|\+(?=\s|$)|>|\[|\d{1,9}(?=[.)](?:\s|$)))")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
 
 
@@ -31,18 +41,42 @@ def _printable(text: str) -> str:
                         else "\ufffd", text)
 
 
-def md_text(value: object) -> str:
-    """``value`` as literal Markdown text: every markup character backslash-escaped, on one
-    line (a line break in a name must not start a heading, table or image line)."""
-    text = _MD_SPECIAL.sub(r"\\\1", _printable(str(value)))
+def md_text(value: object, cell: bool = False, link: bool = False) -> str:
+    """``value`` as literal Markdown text inside a line: on one line (a line break in a name
+    must not start a heading, table or list), each character that would be markup there
+    backslash-escaped (``|`` in a table ``cell``, brackets in a ``link``'s text), every
+    other character as it is (parentheses, brackets, ``!``, ``-``)."""
+    text = (_MD_LINK if link else _MD_SPECIAL).sub(r"\\\1", _printable(str(value)))
+    text = _MD_BEFORE.sub(lambda m: "\\" + m.group(), text)
+    text = text if link else _MD_CLOSE.sub(r"\\]", text)
     text = _MD_UNDERSCORE.sub(r"\\_", text)
-    return _MD_LEADING.sub(r"\\\1", text)
+    return text.replace("|", "\\|") if cell else text
 
 
-def md_image(alt: object, path: str) -> str:
-    """A Markdown image line for a figure this run wrote at the relative ``path``: both
-    escaped, the path in ``<...>`` (any character allowed there once escaped)."""
-    return f"![{md_text(alt)}](<{md_text(path)}>)"
+def md_lead(line: str) -> str:
+    """A rendered line that starts a block (a paragraph, a list item): leading blanks
+    dropped (four would make it code), and its first character escaped if it would start a
+    list, a thematic break or a quote there."""
+    return _MD_LEADING.sub(lambda m: m.group() + "\\" if m.group()[0].isdigit()
+                           else "\\" + m.group(), line.lstrip(" "), count=1)
+
+
+def md_code(value: object, cell: bool = False) -> str:
+    """``value`` as a Markdown code span, fenced by more backticks than it holds (backslash
+    escapes do not work in code), ``|`` escaped in a table ``cell``."""
+    text = _printable(str(value))
+    text = text.replace("|", "\\|") if cell else text
+    run = max((len(r) for r in re.findall("`+", text)), default=0)
+    fence = "`" * (run + 1)
+    pad = " " if text.startswith("`") or text.endswith("`") or (
+        text.startswith(" ") and text.endswith(" ") and text.strip()) else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
+
+
+def md_target(path: str) -> str:
+    """A relative path as a Markdown link destination inside ``<...>``: one line, ``\\``,
+    ``<`` and ``>`` escaped (any other character is literal there)."""
+    return re.sub(r"([\\<>])", r"\\\1", _printable(path))
 
 
 def plot_text(value: object) -> str:

@@ -6,14 +6,27 @@ Formats only: the figures come from :func:`og5_fmi.study.confidence.uncertainty_
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from og5_fmi.model.names import JOINTS
 from og5_fmi.plotting import pyplot
-from og5_fmi.report.text import md_text as _e
+from og5_fmi.report.document import (
+    Block,
+    Figure,
+    Section,
+    Table,
+    code,
+    inline,
+    paragraph,
+    section,
+    table,
+)
+
+if TYPE_CHECKING:
+    from og5_fmi.study.result import StudySummary
 
 __all__ = ["axis_confidence", "confidence_headline", "measure_first", "tornado_figure",
-           "uncertainty_markdown"]
+           "uncertainty_sections"]
 
 #: Values named per joint in the console's "measure first" line.
 _FIRST = 3
@@ -56,65 +69,64 @@ def measure_first(u: Mapping[str, Any] | None, n: int = _FIRST) -> list[str]:
     return out
 
 
-def _axis_rows(u: Mapping[str, Any]) -> list[str]:
-    rows = ["| axis | class | pass probability | tightest check | p05 / p50 / p95 "
-            "utilisation | allowed |", "|---|---|---|---|---|---|"]
+def _axis_table(u: Mapping[str, Any]) -> Table:
+    rows = []
     for j in JOINTS:
         a = u["axes"][j]
         c = a["checks"][a["tightest"]]
         pct = " / ".join("-" if c[k] is None else f"{c[k]:.1f}" for k in ("p05", "p50", "p95"))
-        rows.append(f"| {j} | {a['class']} | {100 * a['probability']:.1f} +- "
-                    f"{100 * a['probability_error']:.1f} % | {_e(a['tightest'])} | {pct} % | "
-                    f"{c['allowed_pct']:g} % |")
-    return rows
+        rows.append([j, a["class"], f"{100 * a['probability']:.1f} +- "
+                     f"{100 * a['probability_error']:.1f} %", a["tightest"], f"{pct} %",
+                     f"{c['allowed_pct']:g} %"])
+    return table(["axis", "class", "pass probability", "tightest check",
+                  "p05 / p50 / p95 utilisation", "allowed"], rows)
 
 
-def _sens_rows(u: Mapping[str, Any]) -> list[str]:
-    rows = ["| axis | check | value | band | rank correlation |", "|---|---|---|---|---|"]
-    for j in JOINTS:
-        for s in u["sensitivities"].get(j, []):
-            rows.append(f"| {j} | {_e(s['check'])} | `{_e(s['value'])}` ({s['source_class']}) "
-                        f"| {s['band'][0]:.4g} .. {s['band'][1]:.4g} | "
-                        f"{s['rank_correlation']:+.2f} |")
-    return rows
+def _sens_table(u: Mapping[str, Any]) -> Table:
+    rows = [[j, s["check"], inline(code(s["value"]), f" ({s['source_class']})"),
+             f"{s['band'][0]:.4g} .. {s['band'][1]:.4g}", f"{s['rank_correlation']:+.2f}"]
+            for j in JOINTS for s in u["sensitivities"].get(j, [])]
+    return table(["axis", "check", "value", "band", "rank correlation"], rows)
 
 
-def _set_section(title: str, u: Mapping[str, Any], figure: str | None) -> list[str]:
-    lines = [f"### {title}: {confidence_headline(u)}", "", *_axis_rows(u), ""]
-    lines += ["What moves each axis' tightest check most (Spearman rank correlation of the "
-              "drawn value with the check's utilisation over allowed; only correlations "
-              f"above the noise level {u['sensitivity_noise']:.2f} of {u['draws']} draws): "
-              "measure these first.", "", *_sens_rows(u), ""]
+def _set_section(title: str, u: Mapping[str, Any], figure: str | None) -> Section:
+    blocks: list[Block | None] = [
+        _axis_table(u),
+        paragraph("What moves each axis' tightest check most (Spearman rank correlation of the "
+                  "drawn value with the check's utilisation over allowed; only correlations "
+                  f"above the noise level {u['sensitivity_noise']:.2f} of {u['draws']} draws): "
+                  "measure these first."),
+        _sens_table(u)]
     if u.get("rejected"):
-        lines += [f"{u['rejected']} draws were refused by the data's own checks and left out"
-                  f" (first: {_e(u['rejected_reasons'][0])}).", ""]
+        blocks.append(paragraph(f"{u['rejected']} draws were refused by the data's own checks "
+                                f"and left out (first: {u['rejected_reasons'][0]})."))
     if figure:
-        lines += [f"![{title}: sensitivities]({figure})", ""]
-    return lines
+        blocks.append(Figure(f"{title}: sensitivities", figure))
+    return section(3, f"{title}: {confidence_headline(u)}", blocks)
 
 
-def uncertainty_markdown(summary: Mapping[str, Any]) -> list[str]:
+def uncertainty_sections(summary: StudySummary) -> list[Block]:
     """The report's section on the verdict's probability (empty without draws)."""
     u = summary.get("uncertainty") or {}
     if not _drawn(u):
         return []
-    figs = summary.get("figures", {}).get("tornado", {})
-    lines = ["## How sure the verdict is", "",
-             f"Every data value with a band (the {u['values']} drawn here, "
-             f"{u['estimates']} of them estimates; bands in data/tolerances.toml and the "
-             f"files' inline `tolerance`/`range`) was drawn {u['samples']} times "
-             f"({u['method']}, seed {u['seed']}, uniform over each band), each draw's closed "
-             "loops run on the batch engine and every per-axis check taken as in the "
-             "selection (motor, drive, mechanics; bus, emergency stop and envelopes at "
-             "nominal only). Robust: passes at nominal and in at least "
-             f"{100 * u['robust_probability']:g} % of the draws; fragile: passes at nominal, "
-             "in fewer of the draws; fails: fails at nominal. Probabilities +- one Monte "
-             "Carlo standard error.", ""]
-    lines += _set_section("Configured motors", u, figs.get("configured"))
+    figs = summary.figures.tornado
+    intro = paragraph(
+        f"Every data value with a band (the {u['values']} drawn here, "
+        f"{u['estimates']} of them estimates; bands in data/tolerances.toml and the "
+        "files' inline ", code("tolerance"), "/", code("range"), f") was drawn {u['samples']} "
+        f"times ({u['method']}, seed {u['seed']}, uniform over each band), each draw's closed "
+        "loops run on the batch engine and every per-axis check taken as in the "
+        "selection (motor, drive, mechanics; bus, emergency stop and envelopes at "
+        "nominal only). Robust: passes at nominal and in at least "
+        f"{100 * u['robust_probability']:g} % of the draws; fragile: passes at nominal, "
+        "in fewer of the draws; fails: fails at nominal. Probabilities +- one Monte "
+        "Carlo standard error.")
+    blocks: list[Block] = [intro, _set_section("Configured motors", u, figs.configured)]
     if "smallest_suitable" in u:
-        lines += _set_section("Smallest suitable set", u["smallest_suitable"],
-                              figs.get("smallest_suitable"))
-    return lines
+        blocks.append(_set_section("Smallest suitable set", u["smallest_suitable"],
+                                   figs.smallest_suitable))
+    return [section(2, "How sure the verdict is", blocks)]
 
 
 def tornado_figure(u: Mapping[str, Any], title: str = ""):
