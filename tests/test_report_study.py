@@ -121,6 +121,28 @@ def test_study_summary_has_the_segment_table(study_result):
             abs(float(r.axis(i, "motor_torque")[-1])))
 
 
+def test_figure_paths_are_the_summary_figures():
+    """FigurePaths reads summary.json's figures block by name and lists every path once;
+    StudySummary reads as the document it holds and writes it unchanged."""
+    from og5_fmi.report.study import figure_files
+    from og5_fmi.study.result import FigurePaths, StudySummary
+    from og5_fmi.study.summary import figure_paths
+
+    block = figure_paths(["a", "b"], ["configured"])
+    block["tornado"] = {"configured": "figures/tornado_configured.png"}
+    figs = FigurePaths.from_document(block)
+    assert figs.cases["b"].dynamics == "figures/b_dynamics.png"
+    assert figs.four_quadrant.items() == [("configured", "figures/four_quadrant_configured.png")]
+    assert figs.four_quadrant.smallest_suitable is None
+    assert figs.files() == figure_files(block)
+    doc = {"schema": "x", "figures": block, "cases": {"a": {}}}
+    summary = StudySummary.of(doc)
+    assert dict(summary) == doc and summary["cases"] == {"a": {}} and summary.figures == figs
+    assert summary.to_json() == json.dumps(doc, indent=2)
+    with pytest.raises(ValueError, match="unknown motor set"):
+        FigurePaths.from_document({**block, "tornado": {"other": "x.png"}})
+
+
 # ------------------------------------------------------------------ reserve warning
 
 def _check(util, allowed=100.0):

@@ -134,6 +134,24 @@ def test_study_writes_every_artefact(study_out):
     assert html.count("data:image/png;base64,") == 10 and "src='figures" not in html
     md = (out / "report.md").read_text()
     assert "## Verdict on the configured motors" in md and "NX430 EAF" in md
+    for escaped in ("\\(", "\\)", "\\[", "\\]", "\\-", "\\!"):  # reads as written
+        assert escaped not in md, escaped
+
+
+def test_writers_only_format(study_result, tmp_path, monkeypatch, fmus):
+    """write_study computes nothing the study kept: no second prepare (TOML, trajectory
+    checks), no duty cycles built again for the thermal figure."""
+    import importlib
+
+    def computed(*args, **kwargs):
+        raise AssertionError("a report writer computed what the StudyResult holds")
+
+    for module, name in (("og5_fmi.study.prepare", "prepare"), ("og5_fmi.study", "prepare"),
+                         ("og5_fmi.study.axes", "axis_duty_cycles"),
+                         ("og5_fmi.study.axes", "sequence_cycle")):
+        monkeypatch.setattr(importlib.import_module(module), name, computed)
+    write_study(study_result, tmp_path / "out", fmus=ssp_fmus(fmus))
+    assert (tmp_path / "out" / "og5_closed_loop.ssp").is_file()
 
 
 def test_summary_schema(study_out):
