@@ -97,7 +97,7 @@ def test_bad_config_is_named_before_any_work(doc, match, fmus, monkeypatch):
     def no_work(*args, **kwargs):
         raise AssertionError("a co-simulation started before the configuration was checked")
 
-    monkeypatch.setattr("og5_fmi.study.run.run_cosim", no_work)
+    monkeypatch.setattr("og5_fmi.study.run.run_loop", no_work)
     stages = []
     with pytest.raises(StudyConfigError, match=match):
         run_study(config_from_dict(doc), progress=False, fmu=fmus["Og5InverseDynamics"],
