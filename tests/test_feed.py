@@ -21,7 +21,7 @@ from og5_fmi.analysis.feed import (
 from og5_fmi.analysis.feed_path import TaskPath, joint_path, paper_path, toolpath_path
 from og5_fmi.analysis.trajectory import MotionLaw, paper_case
 from og5_fmi.cosim import CosimError
-from og5_fmi.errors import TrajectoryError
+from og5_fmi.errors import TrajectoryError, UnreachablePoseError
 from og5_fmi.study import config_from_dict, run_study
 from og5_fmi.study.config import StudyConfigError
 from og5_fmi.study.feed import _pinned, feed_study
@@ -174,7 +174,7 @@ def test_bad_inputs_are_one_line(pinned, path):
         TaskPath(np.array([0.0, 1.0, 1.0, 2.0]), np.zeros((4, 3)),
                  np.tile([0.0, 0.0, -1.0], (4, 1)), np.full(4, np.inf))
     far = replace(path, p=path.p + np.array([0.0, 0.0, 5.0]))
-    with pytest.raises(TrajectoryError) as err:
+    with pytest.raises(UnreachablePoseError) as err:
         joint_path(far, prep.machine.geometry)
     assert "\n" not in str(err.value)
 

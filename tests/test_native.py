@@ -102,7 +102,7 @@ def test_c_printer_powers_and_sign_against_sympy(tmp_path):
     exprs = [x / y**2, x * y**-3, (x + y)**3 / (x - y)**2, x**sp.Rational(-1, 2) * z,
              z / (x + y)**sp.Rational(3, 2), (x * y)**sp.Rational(-3, 2), sp.sign(x - z) * y,
              -x**2, 1 / (2 * x**2 + y)**sp.Rational(1, 2), x**4 - y**-1]
-    pr = codegen._c_printer()
+    pr = codegen.c_printer()
     body = "\n".join(f"    r[{k}] = {pr.doprint(e)};" for k, e in enumerate(exprs))
     assert "pow(" not in body
     assert "x/(y*y)" in pr.doprint(x / y**2)

@@ -118,3 +118,8 @@ def test_the_example_sweep_shows_a_trade_off(tmp_path):
         assert v.max() - v.min() > 0.02 * v.max(), obj  # a real spread, not rounding
     widened = dataclasses.replace(small, pareto=(*small.pareto, "max_utilisation"))
     assert set(flat_objectives(rows, widened)) == {"max_utilisation"}
+
+
+def test_one_point_is_no_evidence_of_a_flat_objective():
+    rows = _rows()[:1]
+    assert flat_objectives(rows, _cfg()) == {}

@@ -80,12 +80,13 @@ def eligible_rows(rows: Sequence[Mapping], cfg: SweepConfig) -> list[dict]:
 
 def flat_objectives(rows: Sequence[Mapping], cfg: SweepConfig) -> dict[str, float]:
     """The Pareto and best objectives that are flat over the eligible points
-    (:data:`FLAT_RTOL`), each with its median value; empty without eligible points."""
+    (:data:`FLAT_RTOL`), each with its median value; empty with fewer than two eligible
+    points (one point is no evidence that a placement cannot change the objective)."""
     el = eligible_rows(rows, cfg)
     out = {}
     for obj in dict.fromkeys((*cfg.pareto, cfg.best)):
         vals = np.asarray([r[obj] for r in el if r[obj] is not None], dtype=float)
-        if vals.size:
+        if vals.size >= 2:
             lo, hi = float(vals.min()), float(vals.max())
             if hi - lo <= max(FLAT_RTOL * max(abs(lo), abs(hi)), 1e-12):
                 out[obj] = float(np.median(vals))
