@@ -1,4 +1,4 @@
-/* Og5Drive behind the generic shell (og5_fmi2_shell.h): one axis drive, stepped at its
+/* Og5Drive behind the generic shell (og5_model_hooks.h): one axis drive, stepped at its
  * control period by the drive step generated from og5_fmi.model.drive (og5_drive_model.c,
  * the drive bank's step for one drive).
  *
@@ -24,7 +24,7 @@
 #include "og5_contract.h"
 #include "og5_drive_model.h"
 #include "og5_drive_params.h"
-#include "og5_fmi2_shell.h"
+#include "og5_model_hooks.h"
 #include "og5_repr.h"
 
 static const char *inertia_unit(const double *v)

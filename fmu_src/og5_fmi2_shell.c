@@ -2,7 +2,7 @@
  *
  * Written once, compiled into each FMU over that FMU's model: the generated description
  * og5_contract.h (variables, start values, GUID, sizes) and the model's hooks
- * (og5_fmi2_shell.h: parameters, start, outputs, step). A thin FMI 2.0 adapter over the
+ * (og5_model_hooks.h: parameters, start, outputs, step). A thin FMI 2.0 adapter over the
  * version-independent core (og5_shell_core.c: the variables, the model state, the state
  * machine, the messages; saved FMU states are plain data, memcpy), mapping its statuses
  * to fmi2Status. Outputs are evaluated lazily when read (or stepped) after a change. A
@@ -17,7 +17,7 @@
 
 #include "fmi2Functions.h"
 #include "og5_contract.h"
-#include "og5_fmi2_shell.h"
+#include "og5_model_hooks.h"
 #include "og5_shell_core.h"
 
 /* An FMI 2.0 instance: the core, then the importer's callbacks and the instance name. */

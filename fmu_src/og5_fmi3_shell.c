@@ -2,7 +2,7 @@
  *
  * The FMI 3.0 face of the same model as og5_fmi2_shell.c: the same generated description
  * (og5_contract.h; OG5_GUID is the instantiationToken) and the same hooks
- * (og5_fmi2_shell.h: parameters, start, outputs, step), so no model code exists twice.
+ * (og5_model_hooks.h: parameters, start, outputs, step), so no model code exists twice.
  * Every variable is a Float64 scalar with the FMI 2.0 value reference; `time` follows them,
  * then the output arrays of og5_arrays3.h (q, Q, M_diag, p, ...: the scalar outputs' values
  * gathered under a value reference of their own, read only). The behaviour is that of
@@ -21,7 +21,7 @@
 #include "fmi3Functions.h"
 #include "og5_arrays3.h"
 #include "og5_contract.h"
-#include "og5_fmi2_shell.h"
+#include "og5_model_hooks.h"
 #include "og5_shell_core.h"
 
 /* An FMI 3.0 instance: the core, then the importer's environment and logger. */

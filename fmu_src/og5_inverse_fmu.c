@@ -1,10 +1,11 @@
-/* Og5InverseDynamicsNative behind the generic shell (og5_fmi2_shell.h): stateless, direct
+/* Og5InverseDynamicsNative behind the generic shell (og5_model_hooks.h): stateless, direct
  * feedthrough. The outputs are the generated model (og5_model.c) of the current inputs,
  * after the input checks (og5_checks.c); the parameters are checked when they change.
- * Also compiled into the pythonfmu FMU's ctypes model library (og5_checked_evaluate). */
+ * Also compiled into the pythonfmu FMU's ctypes model library (og5_checked_evaluate).
+ * og5_model_start and og5_model_step: the defaults (og5_default_hooks.c). */
 #include "og5_checks.h"
 #include "og5_contract.h"
-#include "og5_fmi2_shell.h"
+#include "og5_model_hooks.h"
 #include "og5_model.h"
 
 int og5_checked_evaluate(const double *u, const double *fp, const double *prm, double *y,
@@ -24,22 +25,9 @@ int og5_model_parameters(const double *v, double *w, char *msg, size_t size)
     return og5_parameter_problem(v + OG5_VR_PAR0, msg, size);
 }
 
-int og5_model_start(double *v, double *s, const double *w, char *msg, size_t size)
-{
-    (void)v, (void)s, (void)w, (void)msg, (void)size;
-    return 0; /* no state */
-}
-
 int og5_model_outputs(double time, double *v, const double *s, const double *w, int stepping,
                       char *msg, size_t size)
 {
     (void)time, (void)s, (void)stepping;
     return og5_checked_evaluate(v, v + OG5_VR_PAR0, w, v + OG5_VR_OUT0, msg, size);
-}
-
-int og5_model_step(double time, double h, double *v, double *s, const double *w, char *msg,
-                   size_t size)
-{
-    (void)time, (void)h, (void)v, (void)s, (void)w, (void)msg, (void)size;
-    return 0; /* the outputs belong to the inputs at the step start (evaluated before) */
 }

@@ -1,4 +1,4 @@
-/* Og5InverseDynamicsJoint behind the generic shell (og5_fmi2_shell.h): the mechanism in
+/* Og5InverseDynamicsJoint behind the generic shell (og5_model_hooks.h): the mechanism in
  * joint space, stateless, direct feedthrough.
  *
  * The generated model (og5_joint_model.c, og5_fmi.codegen.source.trace_joint) maps the joint
@@ -8,6 +8,7 @@
  * the joints give (reach, stroke, wrist singularity and range), all generated from
  * og5_fmi.model.constraints. This file holds the order and the messages, which name the
  * joint inputs. The parameters and their checks are Og5InverseDynamicsNative's (og5_checks.c).
+ * og5_model_start and og5_model_step: the defaults (og5_default_hooks.c).
  */
 #include <math.h>
 #include <stdio.h>
@@ -15,7 +16,7 @@
 
 #include "og5_checks.h"
 #include "og5_contract.h"
-#include "og5_fmi2_shell.h"
+#include "og5_model_hooks.h"
 #include "og5_joint_model.h"
 #include "og5_model.h"
 #include "og5_constraints.h"
@@ -104,12 +105,6 @@ int og5_model_parameters(const double *v, double *w, char *msg, size_t size)
     return og5_parameter_problem(v + OG5_VR_PAR0, msg, size);
 }
 
-int og5_model_start(double *v, double *s, const double *w, char *msg, size_t size)
-{
-    (void)v, (void)s, (void)w, (void)msg, (void)size;
-    return 0; /* no state */
-}
-
 int og5_model_outputs(double time, double *v, const double *s, const double *w, int stepping,
                       char *msg, size_t size)
 {
@@ -135,11 +130,4 @@ int og5_model_outputs(double time, double *v, const double *s, const double *w, 
         return 1;
     memcpy(v + OG5_VR_OUT0, y, sizeof y);
     return 0;
-}
-
-int og5_model_step(double time, double h, double *v, double *s, const double *w, char *msg,
-                   size_t size)
-{
-    (void)time, (void)h, (void)v, (void)s, (void)w, (void)msg, (void)size;
-    return 0; /* the outputs belong to the inputs at the step start (evaluated before) */
 }

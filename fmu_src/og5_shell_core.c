@@ -1,7 +1,7 @@
 /* The FMI-version-independent core of the generic og5-fmi shells (see og5_shell_core.h).
  *
  * Written once for og5_fmi2_shell.c and og5_fmi3_shell.c: the instance's variables, model
- * state and state machine, the model hooks (og5_fmi2_shell.h), the log messages and the
+ * state and state machine, the model hooks (og5_model_hooks.h), the log messages and the
  * saved FMU states. Outputs are evaluated lazily when read (or stepped) after a change. A
  * failing hook makes the step / the exit of initialization mode return OG5_ERROR with a
  * logStatusError message "t = <time> s: <reason>" (the reason names the variable(s) and
@@ -15,7 +15,7 @@
 #include <string.h>
 
 #include "og5_contract.h"
-#include "og5_fmi2_shell.h"
+#include "og5_model_hooks.h"
 #include "og5_repr.h"
 #include "og5_shell_core.h"
 

@@ -2,7 +2,7 @@
  *
  * og5_fmi2_shell.c (FMI 2.0) and og5_fmi3_shell.c (FMI 3.0) are thin adapters over this
  * core: it keeps the variables, the model state and the state machine of one instance,
- * calls the model's hooks (og5_fmi2_shell.h), formats the log messages and saves, copies,
+ * calls the model's hooks (og5_model_hooks.h), formats the log messages and saves, copies,
  * serializes and checks FMU states. Statuses are the neutral Og5Status (the values of
  * fmi2Status and fmi3Status); the shell maps them and passes the messages on to its
  * importer through Og5Core.log. A saved FMU state is plain data: the shell's tag

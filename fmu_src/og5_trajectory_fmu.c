@@ -1,4 +1,4 @@
-/* Og5TrajectoryNative behind the generic shell (og5_fmi2_shell.h): the test trajectories
+/* Og5TrajectoryNative behind the generic shell (og5_model_hooks.h): the test trajectories
  * as a source, no inputs, no state but the time.
  *
  * The generated trajectory source (og5_trajectory.c, og5_fmi.codegen.trajectory) gives the
@@ -7,13 +7,14 @@
  * rules with the Python classes' messages. It does not check reachability: a pose out of
  * the workspace makes the joint values non-finite, caught here per output. The outputs are
  * those at the current time: at the start before step mode, at t + h after a step.
+ * og5_model_start: the default (og5_default_hooks.c).
  */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "og5_contract.h"
-#include "og5_fmi2_shell.h"
+#include "og5_model_hooks.h"
 #include "og5_repr.h"
 #include "og5_trajectory.h"
 
@@ -44,12 +45,6 @@ int og5_model_parameters(const double *v, double *w, char *msg, size_t size)
 {
     (void)w; /* the parameters are the generated source's prm as they are */
     return og5_trajectory_check(v + OG5_VR_PAR0, msg, size) != 0;
-}
-
-int og5_model_start(double *v, double *s, const double *w, char *msg, size_t size)
-{
-    (void)v, (void)s, (void)w, (void)msg, (void)size;
-    return 0; /* no state */
 }
 
 int og5_model_outputs(double time, double *v, const double *s, const double *w, int stepping,

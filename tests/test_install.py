@@ -119,7 +119,7 @@ def test_wheel_carries_the_data_files_and_fmu_sources(installed):
               "og5_fmi/fmi/sources/og5_inverse_dynamics.py",
               "og5_fmi/fmi/sources/og5_trajectory.py", "og5_fmi/fmi/sources/og5_fmi2_shell.c",
               "og5_fmi/fmi/sources/og5_checks.c", "og5_fmi/fmi/sources/og5_checks.h",
-              "og5_fmi/fmi/sources/og5_fmi2_shell.h", "og5_fmi/fmi/sources/og5_repr.c",
+              "og5_fmi/fmi/sources/og5_model_hooks.h", "og5_fmi/fmi/sources/og5_repr.c",
               "og5_fmi/fmi/sources/og5_inverse_fmu.c", "og5_fmi/fmi/sources/og5_joint_fmu.c",
               "og5_fmi/fmi/sources/og5_drive_fmu.c"):
         assert f in names, f

@@ -4,10 +4,12 @@ A pythonfmu binary needs libpython in the importing process (``undefined symbol:
 _Py_NoneStruct`` in a Modelica or Simulink tool); a native FMU carries its model as C
 generated from the one model, behind one hand-written shell (``fmu_src/og5_fmi2_shell.c``,
 the FMI functions written once, in the manner of the Modelica Reference FMUs) and the
-model's hooks (``fmu_src/og5_fmi2_shell.h``: parameters, start, outputs, step). A
-:class:`NativeSpec` describes one model: its variables (value references are the indices
-of ``inputs + outputs + parameters``), start values, sources, compiled files, the sizes of
-its state and derived parameters, its output dependencies. From it come:
+model's hooks (``fmu_src/og5_model_hooks.h``: parameters, start, outputs, step; a model
+without state takes the default start and step of ``fmu_src/og5_default_hooks.c``, switched
+on by :attr:`NativeSpec.default_hooks`). A :class:`NativeSpec` describes one model: its
+variables (value references are the indices of ``inputs + outputs + parameters``), start
+values, sources, compiled files, the sizes of its state and derived parameters, its output
+dependencies. From it come:
 
 * ``og5_contract.h`` (:func:`contract_header`): the variables as C constants, the GUID,
   the sizes, followed by the model's own lines;
@@ -47,7 +49,7 @@ from og5_fmi.fmi.source_files import source_file
 from og5_fmi.paths import fmu_dir
 from og5_fmi.version import __version__
 
-__all__ = ["FMI3_HEADERS", "FMI3_SHELL_SOURCES", "FMI_HEADERS", "LOG_CATEGORIES",
+__all__ = ["DEFAULT_HOOKS", "DEFAULT_HOOKS_SOURCE", "FMI3_HEADERS", "FMI3_SHELL_SOURCES", "FMI_HEADERS", "LOG_CATEGORIES",
            "NativeSpec", "SHELL_CORE_SOURCES", "SHELL_SOURCES", "Variable", "build_native_fmu",
            "c_array", "c_double", "contract_header", "fmi_identifier", "fmpy_c_code", "fmu_sources",
            "guid_of", "library_suffix", "model_description", "platform_binaries",
@@ -59,13 +61,20 @@ SHELL_CORE_SOURCES = ("og5_shell_core.c", "og5_shell_core.h")
 
 #: The shell's hand-written sources (in ``fmu_src/``), part of every native FMU: the FMI 2.0
 #: adapter first, then the core (the ``.c`` files are compiled and listed in SourceFiles).
-SHELL_SOURCES = ("og5_fmi2_shell.c", *SHELL_CORE_SOURCES, "og5_fmi2_shell.h")
+SHELL_SOURCES = ("og5_fmi2_shell.c", *SHELL_CORE_SOURCES, "og5_model_hooks.h")
+
+#: The default hooks of a model without state (``fmu_src/og5_default_hooks.c``): compiled in
+#: when :attr:`NativeSpec.default_hooks` names any, which ``og5_contract.h`` switches on.
+DEFAULT_HOOKS_SOURCE = "og5_default_hooks.c"
+
+#: The hooks ``og5_default_hooks.c`` can provide, with their switch in ``og5_contract.h``.
+DEFAULT_HOOKS = {"start": "OG5_DEFAULT_START", "step": "OG5_DEFAULT_STEP"}
 
 #: FMI 2.0 headers copied from fmpy's ``c-code`` folder.
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 
-#: The FMI 3.0 shell over the same model hooks (``og5_fmi2_shell.h`` declares them).
-FMI3_SHELL_SOURCES = ("og5_fmi3_shell.c", *SHELL_CORE_SOURCES, "og5_fmi2_shell.h")
+#: The FMI 3.0 shell over the same model hooks (``og5_model_hooks.h`` declares them).
+FMI3_SHELL_SOURCES = ("og5_fmi3_shell.c", *SHELL_CORE_SOURCES, "og5_model_hooks.h")
 
 #: FMI 3.0 headers copied from fmpy's ``c-code`` folder.
 FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
@@ -116,6 +125,10 @@ class NativeSpec:
         ``canHandleVariableCommunicationStepSize``.
     extra_flags : tuple of str
         gcc flags of this model (e.g. ``-ffp-contract=off``).
+    default_hooks : tuple of str
+        Hooks the model does not write, taken from ``og5_default_hooks.c``
+        (:data:`DEFAULT_HOOKS`): ``"start"`` (no state to set), ``"step"`` (nothing to
+        advance: the outputs stay those of the step start).
     """
 
     identifier: str
@@ -134,11 +147,18 @@ class NativeSpec:
     stop_time: float = 3.2
     variable_step: bool = True
     extra_flags: tuple[str, ...] = field(default=())
+    default_hooks: tuple[str, ...] = field(default=())
 
     @property
     def variables(self) -> tuple[Variable, ...]:
         """All variables by value reference."""
         return self.inputs + self.outputs + self.parameters
+
+    @property
+    def compiled(self) -> tuple[str, ...]:
+        """The model's C files to compile: :attr:`c_files`, then the default hooks' file
+        when :attr:`default_hooks` names any (the shell's files are added to these)."""
+        return self.c_files + ((DEFAULT_HOOKS_SOURCE,) if self.default_hooks else ())
 
 
 def fmpy_c_code() -> Path:
@@ -168,7 +188,7 @@ def c_array(ctype: str, name: str, items: Sequence[str], dims: str = "") -> list
 
 
 def contract_header(spec: NativeSpec, guid: str) -> str:
-    """``og5_contract.h``: the shell's constants (og5_fmi2_shell.h), then the model's."""
+    """``og5_contract.h``: the shell's constants (og5_model_hooks.h), then the model's."""
     n_in, n_out, n_par = len(spec.inputs), len(spec.outputs), len(spec.parameters)
     lines = [
         "/* Generated by og5_fmi.fmi.native from the FMU's spec: do not edit. */",
@@ -186,6 +206,7 @@ def contract_header(spec: NativeSpec, guid: str) -> str:
         f'#define OG5_GUID "{guid}"',
         f'#define OG5_STATE_TAG "og5:{guid[:18]}"',
         f"#define OG5_NCATEGORY {len(LOG_CATEGORIES)}",
+        *(f"#define {DEFAULT_HOOKS[h]} 1" for h in spec.default_hooks),
         "",
     ]
     lines += c_array("char *const", "og5_var_names", [f'"{n}"' for n, _, _ in spec.variables],
@@ -220,7 +241,13 @@ def fmu_sources(spec: NativeSpec, replace: Mapping[str, str] | None = None,
     if len(spec.start) != len(spec.variables):
         raise Og5Error(f"{spec.identifier}: {len(spec.start)} start values for "
                        f"{len(spec.variables)} variables")
+    unknown = sorted(set(spec.default_hooks) - set(DEFAULT_HOOKS))
+    if unknown:
+        raise Og5Error(f"{spec.identifier}: no default hook {', '.join(unknown)}; "
+                       f"known: {', '.join(DEFAULT_HOOKS)}")
     files = dict(spec.model_sources, **(replace or {}))
+    if spec.default_hooks:
+        files[DEFAULT_HOOKS_SOURCE] = source_file(DEFAULT_HOOKS_SOURCE).read_text()
     if fmi_version == 3:
         files["og5_arrays3.h"] = arrays_header(spec)
     for name in shell:
@@ -228,7 +255,8 @@ def fmu_sources(spec: NativeSpec, replace: Mapping[str, str] | None = None,
     digest = hashlib.sha256()
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")
-    digest.update(repr((spec.start, spec.variables, spec.contract)).encode())
+    digest.update(repr((spec.start, spec.variables, spec.contract,
+                        spec.default_hooks)).encode())
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL,
                           f"og5-fmi:{identifier}:{digest.hexdigest()}"))
     files["og5_contract.h"] = contract_header(spec, guid)
@@ -265,7 +293,7 @@ def model_description(spec: NativeSpec, guid: str) -> bytes:
         "canNotUseMemoryManagementFunctions": "true", "canGetAndSetFMUstate": "true",
         "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
     files = ET.SubElement(cs, "SourceFiles")
-    for name in (*spec.c_files, *shell_c_files(2)):
+    for name in (*spec.compiled, *shell_c_files(2)):
         ET.SubElement(files, "File", {"name": name})
     cats = ET.SubElement(root, "LogCategories")
     for name, desc in LOG_CATEGORIES:
@@ -338,7 +366,7 @@ def build_native_fmu(spec: NativeSpec, dest: Path | None = None,
     guid = guid_of(sources)
     # export the FMI functions only
     binaries = platform_binaries(identifier, sources,
-                                 [*spec.c_files, *shell_c_files(fmi_version)],
+                                 [*spec.compiled, *shell_c_files(fmi_version)],
                                  ("-fvisibility=hidden", *spec.extra_flags), fmi_version)
     xml = (model_description(spec, guid) if fmi_version == 2
            else model_description3(spec, identifier, guid, LOG_CATEGORIES))

@@ -98,7 +98,7 @@ def native_spec(machine: Machine | None = None, tr=None) -> NativeSpec:
         MODEL_IDENTIFIER, DESCRIPTION, contract.INPUTS, contract.OUTPUTS, contract.PARAMETERS,
         tuple(start_values(machine)), files, parameter_contract(),
         ("og5_model.c", "og5_checks.c", "og5_repr.c", "og5_inverse_fmu.c"),
-        codegen.dependencies(tr), n_work=len(PARAM_NAMES))
+        codegen.dependencies(tr), n_work=len(PARAM_NAMES), default_hooks=("start", "step"))
 
 
 def generated_sources(machine: Machine | None = None, tr=None) -> dict[str, str]:

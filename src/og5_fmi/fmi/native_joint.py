@@ -86,7 +86,7 @@ def joint_spec(machine: Machine | None = None) -> NativeSpec:
         MODEL_IDENTIFIER, DESCRIPTION, JOINT_INPUTS, JOINT_OUTPUTS, contract.PARAMETERS, start,
         files, parameter_contract(),
         ("og5_joint_model.c", "og5_checks.c", "og5_repr.c", "og5_joint_fmu.c"),
-        codegen.dependencies(tr), n_work=len(PARAM_NAMES))
+        codegen.dependencies(tr), n_work=len(PARAM_NAMES), default_hooks=("start", "step"))
 
 
 def build_joint(dest=None, machine: Machine | None = None, fmi_version: int = 2):

@@ -79,7 +79,8 @@ def trajectory_spec(machine: Machine | None = None) -> NativeSpec:
     return NativeSpec(
         MODEL_IDENTIFIER, DESCRIPTION, (), TRAJECTORY_NATIVE_OUTPUTS,
         TRAJECTORY_NATIVE_PARAMETERS, start, files, (),
-        ("og5_trajectory.c", "og5_repr.c", "og5_trajectory_fmu.c"), None, stop_time=traj.duration)
+        ("og5_trajectory.c", "og5_repr.c", "og5_trajectory_fmu.c"), None, stop_time=traj.duration,
+        default_hooks=("start",))
 
 
 def build_trajectory_native(dest=None, machine: Machine | None = None, fmi_version: int = 2):

@@ -1,8 +1,12 @@
-/* The model interface of the generic FMI 2.0 co-simulation shell (og5_fmi2_shell.c).
+/* The model hooks: the interface between a model and the generic co-simulation shells.
  *
- * Every native og5-fmi FMU is this shell over one model: a generated description
+ * Every native og5-fmi FMU is one shell (og5_fmi2_shell.c for FMI 2.0, og5_fmi3_shell.c
+ * for FMI 3.0, both over og5_shell_core.c) over one model: a generated description
  * (og5_contract.h, written by og5_fmi.fmi.native from the model's spec) and four hooks
- * the model implements in its own C file. The description defines:
+ * the model implements in its own C file. A model without state takes the default
+ * og5_model_start and/or og5_model_step of og5_default_hooks.c instead of writing them:
+ * its spec's default_hooks switch them on (OG5_DEFAULT_START, OG5_DEFAULT_STEP in
+ * og5_contract.h). The description defines:
  *
  *   OG5_GUID, OG5_STATE_TAG         the modelDescription's guid; a tag saved FMU states carry
  *   OG5_NVAR, OG5_VR_OUT0, OG5_VR_PAR0
@@ -18,8 +22,8 @@
  * leaves v and s unchanged; the shell logs it with the time and returns fmi2Error (or
  * fmi2Warning from fmi2GetReal). Outputs therefore keep their last valid values.
  */
-#ifndef OG5_FMI2_SHELL_H
-#define OG5_FMI2_SHELL_H
+#ifndef OG5_MODEL_HOOKS_H
+#define OG5_MODEL_HOOKS_H
 #include <stddef.h>
 
 /* Derive w from the parameters in v and check them (after any parameter change). */
