@@ -6,7 +6,8 @@ One translation unit from the one model and the one drive step: the drive bank
 (:func:`~og5_fmi.codegen.source.c_source`, the native FMU's body) with its input checks
 (:func:`~og5_fmi.codegen.checks.constraints_header`), and the master loop of
 :func:`og5_fmi.cosim.master.master_loop` written once more in C over them
-(:func:`batch_loop_c_source`): the same operations in the same order, so a run equals the
+(``codegen/c/og5_batch_loop.c``, :func:`batch_loop_c_source`, over the generated
+:func:`batch_header`): the same operations in the same order, so a run equals the
 compiled ``run_cosim`` of the same system. Compiled with ``-ffp-contract=off`` (the drive
 bank must round as the Python drive step does).
 
@@ -15,7 +16,7 @@ bank must round as the Python drive step does).
 threads may step disjoint runs at once (ctypes releases the GIL during the call).
 
 The library is compiled once per source hash (:func:`batch_library_key`, a hash of the
-modules the C is generated from, so no tracing is needed to find it) into
+modules the C is generated from and of the loop's C file, so no tracing is needed to find it) into
 ``$XDG_CACHE_HOME/og5-fmi/lib`` (a temporary folder if that is not writable) and loaded
 once per process.
 """
@@ -37,9 +38,9 @@ from og5_fmi.codegen.source import c_header, c_source, task_row_c_source
 from og5_fmi.model.drive import STEP_RESULTS
 from og5_fmi.model.dynamics import OUTPUT_NAMES, PARAM_NAMES
 
-__all__ = ["BATCH_FLAGS", "RUN_FIELDS", "STATUS_DIVERGED", "STATUS_DONE", "STATUS_INPUTS",
-           "batch_library", "batch_library_key", "batch_library_sources",
-           "batch_loop_c_source", "build_batch_library"]
+__all__ = ["BATCH_FLAGS", "LOOP_SOURCE", "RUN_FIELDS", "STATUS_DIVERGED", "STATUS_DONE",
+           "STATUS_INPUTS", "batch_header", "batch_library", "batch_library_key",
+           "batch_library_sources", "batch_loop_c_source", "build_batch_library"]
 
 #: gcc flags of the batch library: no fused multiply-add (bit-for-bit with Python), and the
 #: generated tables of the checks header that the loop does not use.
@@ -106,168 +107,41 @@ def _result_macros() -> list[str]:
     return lines
 
 
-_LOOP = r"""
-#define OG5_NCHAN 10
-#define OG5_NCOL (1 + 5 * OG5_NCHAN)
-#define RES(buf, name) ((buf) + OG5_RES_##name * 5)
+#: The master loop's C, kept as a C file beside this module (``codegen/c/``, package data):
+#: compiled with the generated ``og5_batch.h`` (:func:`batch_header`).
+LOOP_SOURCE = "og5_batch_loop.c"
 
-size_t og5_batch_run_size(void) { return sizeof(og5_batch_run); }
 
-static double og5_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* The master loop of og5_fmi.cosim.master.master_loop over the drive bank, the same
- * operations in the same order (see there for the coupling), cut at the mechanism's
- * evaluations so that an FMU called from Python can take the model's place: per step k,
- * og5_batch_inputs(r, 0, u) -> mechanism efforts Q -> og5_batch_sample(r, k, Q); with the
- * corrector og5_batch_inputs(r, 1, u) -> efforts Qp; then og5_batch_commit(r, k, Qp).
- * With r->u set, og5_batch_sample writes the predicted inputs there and og5_batch_commit
- * the next committed ones (two calls fewer per step from Python).
- * r->com holds the committed drive results (at rest: q0, zeros and the rest torque),
- * r->pred the predictor's. */
-
-/* The drives at rest: the committed results of "step -1". */
-void og5_batch_begin(og5_batch_run *r)
-{
-    memset(r->com, 0, sizeof r->com);
-    for (int i = 0; i < 5; ++i) {
-        RES(r->com, q)[i] = r->q0[i];
-        RES(r->com, w)[i] = r->drive[i].w;
-        RES(r->com, tq)[i] = r->drive[i].tq;
-        RES(r->com, current)[i] = r->drive[i].tq / r->drive[i].kt;
-    }
-    r->status = OG5_DONE, r->k_done = 0;
-}
-
-/* The mechanism's 21 inputs (task motion and tool force) for the committed (predicted =
- * 0) or the predicted joint motion. */
-void og5_batch_inputs(og5_batch_run *r, int predicted, double *u)
-{
-    const double *b = predicted ? r->pred : r->com;
-    const double *ft = r->tool;
-    og5_task_row(RES(b, q), RES(b, dq), RES(b, ddq), r->L, u);
-    if (r->tools) {  /* a force profile: the row of the step (the predicted: the next) */
-        long long kk = r->k_done + predicted;
-        if (kk > r->n - 1)
-            kk = r->n - 1;
-        ft = r->tools + 3 * kk;
-    }
-    u[18] = ft[0], u[19] = ft[1], u[20] = ft[2];
-}
-
-/* Step k with the efforts Q[5] of the committed motion: the row of step k, the tracking
- * check, the held remainders and (corrector) the predictor step. 0, or 1 when diverged. */
-int og5_batch_sample(og5_batch_run *r, long long k, const double *Q)
-{
-    const double *refs = r->refs + 15 * k, *b = r->com;
-    double *row = r->out + OG5_NCOL * k;
-    row[0] = (double)k * r->dt;
-    for (int i = 0; i < 5; ++i) {
-        const double q = RES(b, q)[i], ddq = RES(b, ddq)[i];
-        const double err = refs[i] - q;
-        if (!(fabs(err) <= r->limit)) {
-            r->status = OG5_DIVERGED, r->axis = i, r->err = err;
-            return 1;
-        }
-        double *c = row + 1 + i * OG5_NCHAN;
-        c[0] = refs[i], c[1] = q, c[2] = err, c[3] = RES(b, dq)[i], c[4] = ddq;
-        c[5] = RES(b, w)[i], c[6] = RES(b, tq)[i], c[7] = RES(b, current)[i];
-        c[9] = Q[i];
-        r->f[i] = Q[i] - r->lumped[i] * ddq;
-    }
-    if (r->corrector) {
-        og5_drives_step(5, r->drive, refs, r->f, r->pred, 0);
-        if (r->u)
-            og5_batch_inputs(r, 1, r->u);
-    }
-    return 0;
-}
-
-/* End of step k: (corrector) the mean remainder with the efforts Qp[5] of the predicted
- * motion, the committed drive step, the voltages of row k. */
-void og5_batch_commit(og5_batch_run *r, long long k, const double *Qp)
-{
-    if (r->corrector)
-        for (int i = 0; i < 5; ++i)
-            r->f[i] = 0.5 * (r->f[i] + Qp[i] - r->lumped[i] * RES(r->pred, ddq)[i]);
-    og5_drives_step(5, r->drive, r->refs + 15 * k, r->f, r->com, 1);
-    double *row = r->out + OG5_NCOL * k;
-    for (int i = 0; i < 5; ++i)
-        row[1 + i * OG5_NCHAN + 8] = RES(r->com, voltage)[i];
-    r->k_done = k + 1;
-    if (r->u)
-        og5_batch_inputs(r, 0, r->u);
-}
-
-/* The model's efforts for og5_batch_inputs(r, predicted): the FMU's input checks (finite,
- * then the generated rules) and the model. 0 on success; else 1 with the refused inputs
- * in r->bad. */
-static int og5_efforts(og5_batch_run *r, int predicted, double *Q)
-{
-    double u[OG5_NINPUT], y[OG5_NOUTPUT];
-    og5_batch_inputs(r, predicted, u);
-    int bad = 0;
-    for (int k = 0; k < OG5_NINPUT; ++k)
-        bad |= !isfinite(u[k]);
-    if (!bad) {
-        double m[OG5_NCONSTRAINT], q[OG5_NCONSTRAINT];
-        og5_input_margins(u, r->geo, m, q);
-        bad = og5_first_violation(m) >= 0;
-    }
-    if (bad) {
-        memcpy(r->bad, u, sizeof r->bad);
-        r->status = OG5_INPUTS;
-        return 1;
-    }
-    og5_evaluate(u, r->prm, y);
-    for (int i = 0; i < 5; ++i)
-        Q[i] = y[og5_q_out[i]];
-    return 0;
-}
-
-static void og5_batch_one(og5_batch_run *r)
-{
-    double Q[5], Qp[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-    const double t0 = og5_now();
-    og5_batch_begin(r);
-    for (long long k = 0; k < r->n; ++k) {
-        if (og5_efforts(r, 0, Q) || og5_batch_sample(r, k, Q))
-            break;
-        if (r->corrector && og5_efforts(r, 1, Qp))
-            break;
-        og5_batch_commit(r, k, Qp);
-    }
-    r->wall = og5_now() - t0;
-}
-
-void og5_batch_runs(size_t m, og5_batch_run *runs)
-{
-    for (size_t j = 0; j < m; ++j)
-        og5_batch_one(runs + j);
-}
-"""
+def _loop_path() -> Path:
+    return Path(__file__).resolve().parent / "c" / LOOP_SOURCE
 
 
 def batch_loop_c_source() -> str:
-    """``og5_batch.c``: the run struct, the loop and ``og5_batch_runs``; includes the drive
-    bank, the forward kinematics and the model sources of :func:`batch_library_sources`
-    (one translation unit, so gcc inlines them into the loop)."""
-    lines = [f"/* {_GENERATED} */", "#define _POSIX_C_SOURCE 199309L", "#include <math.h>",
-             "#include <stddef.h>", "#include <string.h>", "#include <time.h>", "",
+    """``og5_batch_loop.c``: the loop and ``og5_batch_runs`` (the C file
+    ``codegen/c/og5_batch_loop.c``); it includes :func:`batch_header`."""
+    return _loop_path().read_text()
+
+
+def batch_header() -> str:
+    """``og5_batch.h``: what the loop is compiled over: the drive bank, the forward
+    kinematics and the model sources of :func:`batch_library_sources` (included, one
+    translation unit, so gcc inlines them into the loop), the result macros and the run
+    struct."""
+    lines = [f"/* {_GENERATED} */", "#ifndef OG5_BATCH_H", "#define OG5_BATCH_H",
+             "#include <math.h>", "#include <stddef.h>", "#include <string.h>",
+             "#include <time.h>", "",
              '#include "og5_drives.c"', '#include "og5_task_row.c"', '#include "og5_model.c"',
-             "", *_result_macros(), '#include "og5_constraints.h"', "", *_struct_c(), _LOOP]
-    return "\n".join(lines)
+             "", *_result_macros(), '#include "og5_constraints.h"', "", *_struct_c(), "",
+             "#endif"]
+    return "\n".join(lines) + "\n"
 
 
 def batch_library_sources() -> dict[str, str]:
-    """Every source file of the batch library by name (``og5_batch.c`` is compiled)."""
-    return {"og5_batch.c": batch_loop_c_source(), "og5_drives.c": drive_bank_c_source(),
-            "og5_task_row.c": task_row_c_source(), "og5_model.c": c_source(),
-            "og5_model.h": c_header(), "og5_constraints.h": constraints_header()}
+    """Every source file of the batch library by name (:data:`LOOP_SOURCE` is compiled)."""
+    return {LOOP_SOURCE: batch_loop_c_source(), "og5_batch.h": batch_header(),
+            "og5_drives.c": drive_bank_c_source(), "og5_task_row.c": task_row_c_source(),
+            "og5_model.c": c_source(), "og5_model.h": c_header(),
+            "og5_constraints.h": constraints_header()}
 
 
 def batch_library_key() -> str:
@@ -278,9 +152,10 @@ def batch_library_key() -> str:
     import og5_fmi.model as model
 
     h = hashlib.sha256()
-    for pkg in (model, codegen):
-        for path in sorted(Path(pkg.__file__).parent.glob("*.py")):
-            h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    paths = [p for pkg in (model, codegen)
+             for p in sorted(Path(pkg.__file__).parent.glob("*.py"))]
+    for path in (*paths, _loop_path()):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     h.update(repr((os.environ.get("CC", "gcc"), BATCH_FLAGS)).encode())
     return h.hexdigest()[:16]
 
@@ -289,7 +164,7 @@ def build_batch_library(path: Path) -> ctypes.CDLL:
     """Generate and compile the batch library to ``path`` (~2 s: tracing and gcc) and load
     it."""
     sources = batch_library_sources()
-    compile_shared(sources, ["og5_batch.c"], Path(path), extra_flags=BATCH_FLAGS)
+    compile_shared(sources, [LOOP_SOURCE], Path(path), extra_flags=BATCH_FLAGS)
     return _load(path)
 
 

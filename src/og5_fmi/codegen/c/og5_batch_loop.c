@@ -1,0 +1,151 @@
+/* The batch closed-loop engine's master loop (og5_fmi.codegen.batch): the loop of
+ * og5_fmi.cosim.master.master_loop written once more in C over the drive bank, the forward
+ * kinematics and the mechanism model. Kept as C, compiled as one translation unit with the
+ * generated og5_batch.h (the includes of the generated sources, the result macros and the
+ * og5_batch_run struct of og5_fmi.codegen.batch.RUN_FIELDS), so gcc inlines them here.
+ * Compiled with -ffp-contract=off (bit for bit with the Python drive step). */
+#define _POSIX_C_SOURCE 199309L
+#include "og5_batch.h"
+
+#define OG5_NCHAN 10
+#define OG5_NCOL (1 + 5 * OG5_NCHAN)
+#define RES(buf, name) ((buf) + OG5_RES_##name * 5)
+
+size_t og5_batch_run_size(void) { return sizeof(og5_batch_run); }
+
+static double og5_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The master loop of og5_fmi.cosim.master.master_loop over the drive bank, the same
+ * operations in the same order (see there for the coupling), cut at the mechanism's
+ * evaluations so that an FMU called from Python can take the model's place: per step k,
+ * og5_batch_inputs(r, 0, u) -> mechanism efforts Q -> og5_batch_sample(r, k, Q); with the
+ * corrector og5_batch_inputs(r, 1, u) -> efforts Qp; then og5_batch_commit(r, k, Qp).
+ * With r->u set, og5_batch_sample writes the predicted inputs there and og5_batch_commit
+ * the next committed ones (two calls fewer per step from Python).
+ * r->com holds the committed drive results (at rest: q0, zeros and the rest torque),
+ * r->pred the predictor's. */
+
+/* The drives at rest: the committed results of "step -1". */
+void og5_batch_begin(og5_batch_run *r)
+{
+    memset(r->com, 0, sizeof r->com);
+    for (int i = 0; i < 5; ++i) {
+        RES(r->com, q)[i] = r->q0[i];
+        RES(r->com, w)[i] = r->drive[i].w;
+        RES(r->com, tq)[i] = r->drive[i].tq;
+        RES(r->com, current)[i] = r->drive[i].tq / r->drive[i].kt;
+    }
+    r->status = OG5_DONE, r->k_done = 0;
+}
+
+/* The mechanism's 21 inputs (task motion and tool force) for the committed (predicted =
+ * 0) or the predicted joint motion. */
+void og5_batch_inputs(og5_batch_run *r, int predicted, double *u)
+{
+    const double *b = predicted ? r->pred : r->com;
+    const double *ft = r->tool;
+    og5_task_row(RES(b, q), RES(b, dq), RES(b, ddq), r->L, u);
+    if (r->tools) {  /* a force profile: the row of the step (the predicted: the next) */
+        long long kk = r->k_done + predicted;
+        if (kk > r->n - 1)
+            kk = r->n - 1;
+        ft = r->tools + 3 * kk;
+    }
+    u[18] = ft[0], u[19] = ft[1], u[20] = ft[2];
+}
+
+/* Step k with the efforts Q[5] of the committed motion: the row of step k, the tracking
+ * check, the held remainders and (corrector) the predictor step. 0, or 1 when diverged. */
+int og5_batch_sample(og5_batch_run *r, long long k, const double *Q)
+{
+    const double *refs = r->refs + 15 * k, *b = r->com;
+    double *row = r->out + OG5_NCOL * k;
+    row[0] = (double)k * r->dt;
+    for (int i = 0; i < 5; ++i) {
+        const double q = RES(b, q)[i], ddq = RES(b, ddq)[i];
+        const double err = refs[i] - q;
+        if (!(fabs(err) <= r->limit)) {
+            r->status = OG5_DIVERGED, r->axis = i, r->err = err;
+            return 1;
+        }
+        double *c = row + 1 + i * OG5_NCHAN;
+        c[0] = refs[i], c[1] = q, c[2] = err, c[3] = RES(b, dq)[i], c[4] = ddq;
+        c[5] = RES(b, w)[i], c[6] = RES(b, tq)[i], c[7] = RES(b, current)[i];
+        c[9] = Q[i];
+        r->f[i] = Q[i] - r->lumped[i] * ddq;
+    }
+    if (r->corrector) {
+        og5_drives_step(5, r->drive, refs, r->f, r->pred, 0);
+        if (r->u)
+            og5_batch_inputs(r, 1, r->u);
+    }
+    return 0;
+}
+
+/* End of step k: (corrector) the mean remainder with the efforts Qp[5] of the predicted
+ * motion, the committed drive step, the voltages of row k. */
+void og5_batch_commit(og5_batch_run *r, long long k, const double *Qp)
+{
+    if (r->corrector)
+        for (int i = 0; i < 5; ++i)
+            r->f[i] = 0.5 * (r->f[i] + Qp[i] - r->lumped[i] * RES(r->pred, ddq)[i]);
+    og5_drives_step(5, r->drive, r->refs + 15 * k, r->f, r->com, 1);
+    double *row = r->out + OG5_NCOL * k;
+    for (int i = 0; i < 5; ++i)
+        row[1 + i * OG5_NCHAN + 8] = RES(r->com, voltage)[i];
+    r->k_done = k + 1;
+    if (r->u)
+        og5_batch_inputs(r, 0, r->u);
+}
+
+/* The model's efforts for og5_batch_inputs(r, predicted): the FMU's input checks (finite,
+ * then the generated rules) and the model. 0 on success; else 1 with the refused inputs
+ * in r->bad. */
+static int og5_efforts(og5_batch_run *r, int predicted, double *Q)
+{
+    double u[OG5_NINPUT], y[OG5_NOUTPUT];
+    og5_batch_inputs(r, predicted, u);
+    int bad = 0;
+    for (int k = 0; k < OG5_NINPUT; ++k)
+        bad |= !isfinite(u[k]);
+    if (!bad) {
+        double m[OG5_NCONSTRAINT], q[OG5_NCONSTRAINT];
+        og5_input_margins(u, r->geo, m, q);
+        bad = og5_first_violation(m) >= 0;
+    }
+    if (bad) {
+        memcpy(r->bad, u, sizeof r->bad);
+        r->status = OG5_INPUTS;
+        return 1;
+    }
+    og5_evaluate(u, r->prm, y);
+    for (int i = 0; i < 5; ++i)
+        Q[i] = y[og5_q_out[i]];
+    return 0;
+}
+
+static void og5_batch_one(og5_batch_run *r)
+{
+    double Q[5], Qp[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    const double t0 = og5_now();
+    og5_batch_begin(r);
+    for (long long k = 0; k < r->n; ++k) {
+        if (og5_efforts(r, 0, Q) || og5_batch_sample(r, k, Q))
+            break;
+        if (r->corrector && og5_efforts(r, 1, Qp))
+            break;
+        og5_batch_commit(r, k, Qp);
+    }
+    r->wall = og5_now() - t0;
+}
+
+void og5_batch_runs(size_t m, og5_batch_run *runs)
+{
+    for (size_t j = 0; j < m; ++j)
+        og5_batch_one(runs + j);
+}
