@@ -165,7 +165,7 @@ ARRAYS = {
 def test_output_arrays_alias_the_scalars(fmus3, machine, name):
     from fmpy.fmi1 import FMICallException
 
-    from og5_fmi.fmi.description3 import ARRAY_GROUPS
+    from og5_fmi.fmi.description import ARRAY_GROUPS
 
     md = description(fmus3[name])
     arrays = {v.get("name"): v for v in md.iter("Float64") if v.find("Dimension") is not None}

@@ -5,9 +5,8 @@
 :mod:`~og5_fmi.fmi.native` (the generic native-FMU builder: one FMI 2.0 shell over generated C;
 the models :mod:`~og5_fmi.fmi.native_inverse`, :mod:`~og5_fmi.fmi.native_joint`,
 :mod:`~og5_fmi.fmi.native_drive`, :mod:`~og5_fmi.fmi.native_trajectory`),
-:mod:`~og5_fmi.fmi.description` (modelDescription.xml; :mod:`~og5_fmi.fmi.description3`
-the FMI 3.0 one of the native FMUs, behind the FMI 3.0 shell), :mod:`~og5_fmi.fmi.instance`
-(:class:`FmuInstance`, a thin layer over fmpy's FMU2Slave) and
+:mod:`~og5_fmi.fmi.description` (modelDescription.xml, FMI 2.0 and 3.0),
+:mod:`~og5_fmi.fmi.instance` (:class:`FmuInstance`, a thin layer over fmpy's FMU2Slave) and
 :mod:`~og5_fmi.fmi.source_files`. Names resolve on first use: a pythonfmu FMU imports
 ``og5_fmi.fmi.contract`` in every instance and must not pay for the builders.
 """
@@ -30,9 +29,10 @@ _API = {
     "complete_model_description": "og5_fmi.fmi.description",
     "rewrite_model_description": "og5_fmi.fmi.description",
     "unit_definitions": "og5_fmi.fmi.description",
-    "FMI3_PLATFORMS": "og5_fmi.fmi.description3",
-    "ModelSpec": "og5_fmi.fmi.description3",
-    "model_description3": "og5_fmi.fmi.description3",
+    "FMI3_PLATFORMS": "og5_fmi.fmi.description",
+    "ModelSpec": "og5_fmi.fmi.description",
+    "model_description2": "og5_fmi.fmi.description",
+    "model_description3": "og5_fmi.fmi.description",
     "SOURCES_PACKAGE": "og5_fmi.fmi.source_files",
     "source_dir": "og5_fmi.fmi.source_files",
     "source_file": "og5_fmi.fmi.source_files",

@@ -1,10 +1,27 @@
-"""The one modelDescription writer of the three FMUs.
+"""The one modelDescription writer of every FMU, FMI 2.0 and FMI 3.0.
 
-pythonfmu writes a bare modelDescription (no units, no ``UnitDefinitions``, no output
-dependencies, no ``InitialUnknowns``); the native FMU starts from the same bare layout.
-:func:`complete_model_description` adds them, with the dependencies taken from the traced
-model (:func:`og5_fmi.codegen.source.dependencies`), so ``fmpy validate`` passes, and stamps
-the package version (:data:`og5_fmi.__version__`) as the FMU's ``version``.
+One concept, two versions: the same variables (value references, causality, variability,
+units with ``UnitDefinitions``, start values), the same output dependencies and initial
+unknowns, the same default experiment, written as the schema of the FMI version asks.
+
+* FMI 2.0, pythonfmu FMUs: pythonfmu writes a bare modelDescription (no units, no
+  ``UnitDefinitions``, no output dependencies, no ``InitialUnknowns``);
+  :func:`complete_model_description` adds them, with the dependencies taken from the traced
+  model (:func:`og5_fmi.codegen.source.dependencies`), so ``fmpy validate`` passes, and
+  stamps the package version (:data:`og5_fmi.__version__`) as the FMU's ``version``
+  (:func:`rewrite_model_description` edits it inside the archive).
+* FMI 2.0, native FMUs: :func:`model_description2` writes the same bare layout from a
+  :class:`ModelSpec` (the native builder's :class:`~og5_fmi.fmi.native.NativeSpec`) and
+  completes it the same way.
+* FMI 3.0, native FMUs: :func:`model_description3` from the same spec: every variable a
+  ``<Float64>`` with the FMI 2.0 name and value reference (inputs, outputs, tunable
+  parameters; the independent variable ``time`` after them, then the output arrays of
+  :func:`array_variables`), its unit, start values of inputs and parameters.
+  ``ModelStructure`` lists each output (``<Output>``, dependencies on inputs by value
+  reference) and its initial value (``<InitialUnknown>``, on inputs and parameters). The
+  CoSimulation element says what the FMI 3.0 shell (``fmu_src/og5_fmi3_shell.c``) provides:
+  FMU state get/set/serialize, no event mode, no intermediate update. Its output arrays are
+  also the shell's C tables (:func:`arrays_header`).
 """
 
 from __future__ import annotations
@@ -13,14 +30,20 @@ import io
 import time
 import xml.etree.ElementTree as ET
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Protocol
 
 from og5_fmi.files import atomic_write_bytes
 from og5_fmi.fmi import contract
 from og5_fmi.version import __version__
 
-__all__ = ["complete_model_description", "rewrite_model_description", "unit_definitions"]
+__all__ = ["ARRAY_GROUPS", "FMI3_PLATFORMS", "ModelSpec", "array_variables", "arrays_header",
+           "complete_model_description", "model_description2", "model_description3",
+           "rewrite_model_description", "unit_definitions"]
+
+#: One variable: (name, unit or None, description), as in :mod:`og5_fmi.fmi.native`.
+_Variable = tuple[str, "str | None", str]
 
 #: Order of the modelDescription's child elements (FMI 2.0 schema).
 _ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions",
@@ -127,3 +150,236 @@ def rewrite_model_description(path: Path, edit: Callable[[bytes], bytes]) -> Non
                 data = edit(data)
             zout.writestr(info.filename, data)
     atomic_write_bytes(path, buf.getvalue())
+
+
+#: Output arrays in joint order (q = rho_1..3, theta_1..2; Q = F_1..3, T_1..2; the
+#: mass-matrix diagonal): name, elements, description. An FMU has those whose elements are
+#: all its outputs; task vectors (``p`` = p_x..p_z, ...) come from the names.
+ARRAY_GROUPS = (
+    ("q", ("rho_1", "rho_2", "rho_3", "theta_1", "theta_2"),
+     "joint coordinates (m, m, m, rad, rad)"),
+    ("dq", ("drho_1", "drho_2", "drho_3", "dtheta_1", "dtheta_2"), "joint rates (m/s, rad/s)"),
+    ("ddq", ("ddrho_1", "ddrho_2", "ddrho_3", "ddtheta_1", "ddtheta_2"),
+     "joint accelerations (m/s2, rad/s2)"),
+    ("Q", ("F_1", "F_2", "F_3", "T_1", "T_2"), "actuator efforts (N, N, N, N.m, N.m)"),
+    ("M_diag", ("M_11", "M_22", "M_33", "M_44", "M_55"),
+     "mass-matrix diagonal (kg, kg, kg, kg.m2, kg.m2)"),
+)
+
+
+class ModelSpec(Protocol):
+    """What the writers read of a :class:`og5_fmi.fmi.native.NativeSpec` (a protocol, so
+    this module does not import the builder that imports it)."""
+
+    identifier: str
+    description: str
+    inputs: tuple[_Variable, ...]
+    outputs: tuple[_Variable, ...]
+    parameters: tuple[_Variable, ...]
+    start: tuple[float, ...]
+    dependencies: Mapping[str, tuple[set[str], set[str]]] | None
+    initial_dependencies: Mapping[str, set[str]] | None
+    stop_time: float
+    variable_step: bool
+
+    @property
+    def variables(self) -> tuple[_Variable, ...]: ...
+
+
+def _layout(spec: ModelSpec) -> list[tuple[_Variable, str, str]]:
+    """(variable, causality, variability) by value reference: inputs, outputs, parameters
+    (tunable), the same in both FMI versions."""
+    return ([(v, "input", "continuous") for v in spec.inputs]
+            + [(v, "output", "continuous") for v in spec.outputs]
+            + [(v, "parameter", "tunable") for v in spec.parameters])
+
+
+def model_description2(spec: ModelSpec, guid: str, categories: Sequence[tuple[str, str]],
+                       source_files: Sequence[str]) -> bytes:
+    """The FMI 2.0 modelDescription.xml of a native FMU's ``spec``: variables,
+    capabilities, source files and log categories, completed by
+    :func:`complete_model_description` (units, dependencies, initial unknowns).
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model (its identifier is the modelIdentifier and model name).
+    guid : str
+        The GUID of ``og5_contract.h``.
+    categories : sequence of (str, str)
+        Log categories (name, description).
+    source_files : sequence of str
+        The C files an importer compiles (``SourceFiles``).
+    """
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": spec.identifier, "guid": guid,
+        "generationTool": "og5_fmi.native", "variableNamingConvention": "structured",
+        "author": "og5-fmi", "version": __version__})
+    cs = ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": spec.identifier, "needsExecutionTool": "false",
+        "canHandleVariableCommunicationStepSize": "true" if spec.variable_step else "false",
+        "canInterpolateInputs": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "true", "canGetAndSetFMUstate": "true",
+        "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
+    files = ET.SubElement(cs, "SourceFiles")
+    for name in source_files:
+        ET.SubElement(files, "File", {"name": name})
+    cats = ET.SubElement(root, "LogCategories")
+    for name, desc in categories:
+        ET.SubElement(cats, "Category", {"name": name, "description": desc})
+    variables = ET.SubElement(root, "ModelVariables")
+    for vr, ((name, _, desc), causality, variability) in enumerate(_layout(spec)):
+        sv = ET.SubElement(variables, "ScalarVariable", {
+            "name": name, "valueReference": str(vr), "description": desc,
+            "causality": causality, "variability": variability})
+        attrs = {} if causality == "output" else {"start": repr(float(spec.start[vr]))}
+        ET.SubElement(sv, "Real", attrs)
+    xml = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    units = {n: u for n, u, _ in spec.variables}
+    return complete_model_description(xml, units, spec.dependencies, spec.stop_time,
+                                      spec.description, spec.initial_dependencies)
+
+
+#: FMI 3.0 binaries folder of each FMI 2.0 platform folder.
+FMI3_PLATFORMS = {"linux64": "x86_64-linux", "win64": "x86_64-windows",
+                  "darwin64": "x86_64-darwin"}
+
+
+def array_variables(spec: ModelSpec) -> list[tuple[str, tuple[str, ...], str | None, str]]:
+    """The FMI 3.0 output arrays of ``spec``: (name, element names, unit or None when the
+    elements' units differ, description). Each aliases its scalar outputs (the same values
+    under a value reference of its own, after ``time``)."""
+    outputs = {n: u for n, u, _ in spec.outputs}
+    taken = {n for n, _, _ in spec.variables}
+    groups = [g for g in ARRAY_GROUPS if all(e in outputs for e in g[1])]
+    for name in outputs:  # task vectors: stem_x, stem_y, stem_z
+        stem = name[:-2]
+        if name.endswith("_x") and all(f"{stem}_{c}" in outputs for c in "yz"):
+            groups.append((stem, tuple(f"{stem}_{c}" for c in "xyz"), f"{stem} (x, y, z)"))
+    out = []
+    for name, elements, desc in groups:
+        if name in taken:  # a scalar of that name (Og5Drive's q): no array
+            continue
+        units = {outputs[e] for e in elements}
+        unit = units.pop() if len(units) == 1 else None
+        out.append((name, elements, unit, f"{desc}, the outputs {', '.join(elements)}"))
+    return out
+
+
+def arrays_header(spec: ModelSpec) -> str:
+    """``og5_arrays3.h``: the FMI 3.0 shell's output arrays (:func:`array_variables`) as C
+    tables: per array its size and its elements' value references."""
+    refs = {n: vr for vr, (n, _, _) in enumerate(spec.variables)}
+    arrays = array_variables(spec)
+    sizes = [str(len(e)) for _, e, _, _ in arrays] or ["0"]
+    firsts, elements, k = [], [], 0
+    for _, elems, _, _ in arrays:
+        firsts.append(str(k))
+        elements += [str(refs[e]) for e in elems]
+        k += len(elems)
+    lines = ["/* Generated by og5_fmi.fmi.description: the FMI 3.0 output arrays. */",
+             "#ifndef OG5_ARRAYS3_H", "#define OG5_ARRAYS3_H", "",
+             f"#define OG5_NARRAY {len(arrays)}",
+             f"static const unsigned og5_array_size[] = {{{', '.join(sizes)}}};",
+             f"static const unsigned og5_array_first[] = {{{', '.join(firsts or ['0'])}}};",
+             f"static const unsigned og5_array_elements[] = {{{', '.join(elements or ['0'])}}};",
+             "", "#endif"]
+    return "\n".join(lines) + "\n"
+
+
+def _variables(spec: ModelSpec, root: ET.Element) -> dict[str, int]:
+    """The ``<ModelVariables>``; returns the value reference of every variable by name."""
+    node = ET.SubElement(root, "ModelVariables")
+    # FMI 3.0 wants the independent variable; its value reference follows the others
+    # (the shell's OG5_VR_TIME), so the FMI 2.0 value references stay.
+    ET.SubElement(node, "Float64", {
+        "name": "time", "valueReference": str(len(spec.variables)),
+        "description": "Simulation time", "causality": "independent",
+        "variability": "continuous", "unit": "s"})
+    refs = {}
+    for vr, ((name, unit, desc), causality, variability) in enumerate(_layout(spec)):
+        attrs = {"name": name, "valueReference": str(vr), "description": desc,
+                 "causality": causality, "variability": variability}
+        if unit is not None:  # None: the unit depends on a parameter (m or rad)
+            attrs["unit"] = unit
+        if causality != "output":
+            attrs["start"] = repr(float(spec.start[vr]))
+        ET.SubElement(node, "Float64", attrs)
+        refs[name] = vr
+    for k, (name, elements, unit, desc) in enumerate(array_variables(spec)):
+        attrs = {"name": name, "valueReference": str(len(spec.variables) + 1 + k),
+                 "description": desc, "causality": "output", "variability": "continuous"}
+        if unit is not None:
+            attrs["unit"] = unit
+        array = ET.SubElement(node, "Float64", attrs)
+        ET.SubElement(array, "Dimension", {"start": str(len(elements))})
+        refs[name] = len(spec.variables) + 1 + k
+    return refs
+
+
+def _structure(spec: ModelSpec, root: ET.Element, refs: dict[str, int]) -> None:
+    """``<ModelStructure>``: outputs and initial unknowns with their dependencies."""
+    node = ET.SubElement(root, "ModelStructure")
+    outputs = [n for n, _, _ in spec.outputs]
+
+    def listed(names) -> str:
+        return " ".join(str(j) for j in sorted(refs[n] for n in names if n in refs))
+
+    def of(name):  # (inputs, initial) of one scalar output
+        ins, pars = spec.dependencies[name] if spec.dependencies is not None else (set(), set())
+        init = (spec.initial_dependencies[name] if spec.initial_dependencies is not None
+                else ins | pars)
+        return ins, init
+
+    deps = {name: tuple(listed(d) for d in of(name)) for name in outputs}
+    for name, elements, _, _ in array_variables(spec):  # an array: its elements' union
+        outputs.append(name)
+        deps[name] = tuple(listed(set().union(*(of(e)[i] for e in elements)))
+                           for i in (0, 1))
+    for tag, which in (("Output", 0), ("InitialUnknown", 1)):
+        for name in outputs:
+            ET.SubElement(node, tag, {"valueReference": str(refs[name]),
+                                      "dependencies": deps[name][which]})
+
+
+def model_description3(spec: ModelSpec, identifier: str, token: str,
+                       categories: Sequence[tuple[str, str]]) -> bytes:
+    """The FMI 3.0 modelDescription.xml of ``spec``.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model (variables, units, start values, dependencies, stop time).
+    identifier : str
+        modelIdentifier and modelName (the binaries' name).
+    token : str
+        instantiationToken (the GUID of ``og5_contract.h``).
+    categories : sequence of (str, str)
+        Log categories (name, description).
+    """
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0", "modelName": identifier, "instantiationToken": token,
+        "description": spec.description, "author": "og5-fmi", "version": __version__,
+        "generationTool": f"og5-fmi {__version__} (og5_fmi.native, FMI 3.0 shell)",
+        "generationDateAndTime": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "variableNamingConvention": "structured"})
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": identifier, "needsExecutionTool": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canGetAndSetFMUState": "true",
+        "canSerializeFMUState": "true", "providesDirectionalDerivatives": "false",
+        "providesAdjointDerivatives": "false", "providesPerElementDependencies": "false",
+        "canHandleVariableCommunicationStepSize": "true" if spec.variable_step else "false",
+        "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
+        "mightReturnEarlyFromDoStep": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
+        "hasEventMode": "false", "providesEvaluateDiscreteStates": "false"})
+    used = {u for _, u, _ in spec.variables if u is not None} | {"s"}
+    root.append(unit_definitions(used))
+    cats = ET.SubElement(root, "LogCategories")
+    for name, desc in categories:
+        ET.SubElement(cats, "Category", {"name": name, "description": desc})
+    ET.SubElement(root, "DefaultExperiment", {
+        "startTime": "0.0", "stopTime": f"{spec.stop_time:.6g}", "stepSize": "0.001"})
+    refs = _variables(spec, root)
+    _structure(spec, root, refs)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)

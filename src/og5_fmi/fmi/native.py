@@ -13,8 +13,8 @@ dependencies. From it come:
 
 * ``og5_contract.h`` (:func:`contract_header`): the variables as C constants, the GUID,
   the sizes, followed by the model's own lines;
-* the modelDescription (:func:`model_description`, completed by
-  :func:`og5_fmi.fmi.description.complete_model_description`);
+* the modelDescription (:func:`model_description`, FMI 3.0 in :func:`build_native_fmu`:
+  the one writer, :mod:`og5_fmi.fmi.description`);
 * the FMU (:func:`build_native_fmu`): ``sources/`` (with the FMI 2.0 headers shipped by
   fmpy) and binaries under ``binaries/<platform>/`` (:func:`platform_binaries`): this
   machine's, compiled with gcc (``-O2 -fPIC -shared ... -lm``), and ``win64/<id>.dll``
@@ -33,7 +33,6 @@ import io
 import sys
 import tempfile
 import uuid
-import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -43,17 +42,21 @@ from pathlib import Path
 from og5_fmi.codegen.compile import CROSS_TARGETS, compile_shared
 from og5_fmi.errors import Og5Error
 from og5_fmi.files import atomic_write_bytes
-from og5_fmi.fmi.description import complete_model_description
-from og5_fmi.fmi.description3 import FMI3_PLATFORMS, arrays_header, model_description3
+from og5_fmi.fmi.description import (
+    FMI3_PLATFORMS,
+    arrays_header,
+    model_description2,
+    model_description3,
+)
 from og5_fmi.fmi.source_files import source_file
 from og5_fmi.paths import fmu_dir
-from og5_fmi.version import __version__
 
-__all__ = ["DEFAULT_HOOKS", "DEFAULT_HOOKS_SOURCE", "FMI3_HEADERS", "FMI3_SHELL_SOURCES", "FMI_HEADERS", "LOG_CATEGORIES",
-           "NativeSpec", "SHELL_CORE_SOURCES", "SHELL_SOURCES", "Variable", "build_native_fmu",
-           "c_array", "c_double", "contract_header", "fmi_identifier", "fmpy_c_code", "fmu_sources",
-           "guid_of", "library_suffix", "model_description", "platform_binaries",
-           "platform_tag", "shell_c_files"]
+__all__ = ["DEFAULT_HOOKS", "DEFAULT_HOOKS_SOURCE", "FMI3_HEADERS", "FMI3_SHELL_SOURCES",
+           "FMI_HEADERS", "LOG_CATEGORIES", "NativeSpec", "SHELL_CORE_SOURCES",
+           "SHELL_SOURCES", "Variable", "build_native_fmu", "c_array", "c_double",
+           "contract_header", "fmi_identifier", "fmpy_c_code", "fmu_sources", "guid_of",
+           "library_suffix", "model_description", "platform_binaries", "platform_tag",
+           "shell_c_files"]
 
 #: The version-independent core of both shells (``fmu_src/og5_shell_core.c``: instance data,
 #: parameter sync, evaluation, reset, FMU states, messages), part of every native FMU.
@@ -280,38 +283,9 @@ def guid_of(sources: Mapping[str, str]) -> str:
 
 
 def model_description(spec: NativeSpec, guid: str) -> bytes:
-    """The FMU's modelDescription.xml (variables, capabilities, source files, log
-    categories), completed by the one writer (units, dependencies, initial unknowns)."""
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": spec.identifier, "guid": guid,
-        "generationTool": "og5_fmi.native", "variableNamingConvention": "structured",
-        "author": "og5-fmi", "version": __version__})
-    cs = ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": spec.identifier, "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "true" if spec.variable_step else "false",
-        "canInterpolateInputs": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
-        "canNotUseMemoryManagementFunctions": "true", "canGetAndSetFMUstate": "true",
-        "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
-    files = ET.SubElement(cs, "SourceFiles")
-    for name in (*spec.compiled, *shell_c_files(2)):
-        ET.SubElement(files, "File", {"name": name})
-    cats = ET.SubElement(root, "LogCategories")
-    for name, desc in LOG_CATEGORIES:
-        ET.SubElement(cats, "Category", {"name": name, "description": desc})
-    variables = ET.SubElement(root, "ModelVariables")
-    layout = ([(v, "input", "continuous") for v in spec.inputs]
-              + [(v, "output", "continuous") for v in spec.outputs]
-              + [(v, "parameter", "tunable") for v in spec.parameters])
-    for vr, ((name, _, desc), causality, variability) in enumerate(layout):
-        sv = ET.SubElement(variables, "ScalarVariable", {
-            "name": name, "valueReference": str(vr), "description": desc,
-            "causality": causality, "variability": variability})
-        attrs = {} if causality == "output" else {"start": repr(float(spec.start[vr]))}
-        ET.SubElement(sv, "Real", attrs)
-    xml = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-    units = {n: u for n, u, _ in spec.variables}
-    return complete_model_description(xml, units, spec.dependencies, spec.stop_time,
-                                      spec.description, spec.initial_dependencies)
+    """The FMU's FMI 2.0 modelDescription.xml (:func:`og5_fmi.fmi.description.model_description2`
+    with the log categories and the C files of the model and the FMI 2.0 shell)."""
+    return model_description2(spec, guid, LOG_CATEGORIES, (*spec.compiled, *shell_c_files(2)))
 
 
 def library_suffix(platform_folder: str) -> str:
