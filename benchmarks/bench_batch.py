@@ -33,7 +33,7 @@ from og5_fmi.analysis.params import load_machine  # noqa: E402
 from og5_fmi.analysis.trajectory import CUBE_CENTRE, PAPER_CASES, SMOOTH, paper_case  # noqa: E402
 from og5_fmi.codegen.batch import batch_library  # noqa: E402
 from og5_fmi.cosim import BatchRun, CosimResult, run_batch, run_cosim  # noqa: E402
-from og5_fmi.fmi.build import default_fmu  # noqa: E402
+from og5_fmi.fmus.build import default_fmu  # noqa: E402
 
 REPEAT = 5
 CASE = "traj2-gamma45"

@@ -20,7 +20,7 @@ from og5_fmi.analysis.params import load_machine  # noqa: E402
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, paper_case  # noqa: E402
 from og5_fmi.cosim import run_cosim  # noqa: E402
 from og5_fmi.fmi import contract  # noqa: E402
-from og5_fmi.fmi.build import default_fmu  # noqa: E402
+from og5_fmi.fmus.build import default_fmu  # noqa: E402
 
 DT = 1e-3
 REPEAT = 5

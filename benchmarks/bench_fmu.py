@@ -41,9 +41,10 @@ from og5_fmi.analysis.dynamics import inverse_dynamics  # noqa: E402
 from og5_fmi.analysis.params import load_machine  # noqa: E402
 from og5_fmi.analysis.trajectory import SMOOTH, paper_case  # noqa: E402
 from og5_fmi.codegen import source as codegen  # noqa: E402
-from og5_fmi.fmi import build as fmubuild  # noqa: E402
-from og5_fmi.fmi import contract, native, native_inverse  # noqa: E402
+from og5_fmi.fmi import contract, native  # noqa: E402
 from og5_fmi.fmi.instance import FmuInstance  # noqa: E402
+from og5_fmi.fmus import build as fmubuild  # noqa: E402
+from og5_fmi.fmus.inverse_dynamics import native as native_inverse  # noqa: E402
 from og5_fmi.model.dynamics import PARAM_NAMES  # noqa: E402
 
 INPUTS = [n for n, _, _ in contract.INPUTS]

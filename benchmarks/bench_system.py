@@ -24,7 +24,7 @@ from og5_fmi.analysis.catalog import load_catalog  # noqa: E402
 from og5_fmi.analysis.params import load_machine  # noqa: E402
 from og5_fmi.analysis.trajectory import case_trajectory  # noqa: E402
 from og5_fmi.drive import default_motors  # noqa: E402
-from og5_fmi.fmi.build import default_fmu  # noqa: E402
+from og5_fmi.fmus.build import default_fmu  # noqa: E402
 from og5_fmi.model.names import JOINTS  # noqa: E402
 from og5_fmi.system import (  # noqa: E402
     MASTERS,

@@ -27,7 +27,7 @@ from common import machine_line, median_time  # noqa: E402
 from og5_fmi.analysis.sampling import scale_draws, unit_draws  # noqa: E402
 from og5_fmi.analysis.tolerance import machine_doc  # noqa: E402
 from og5_fmi.cosim import ClosedLoop, run_cosim  # noqa: E402
-from og5_fmi.fmi.build import default_fmu  # noqa: E402
+from og5_fmi.fmus.build import default_fmu  # noqa: E402
 from og5_fmi.study import prepare_draws, run_draws  # noqa: E402
 from og5_fmi.study.uncertainty import _loops, drawn_set, uncertain_values  # noqa: E402
 

@@ -1,7 +1,7 @@
 """Og5PassThroughFast: :mod:`passthrough_fmu` with Og5InverseDynamics' variable access.
 
 Same variables, but ``get_real``/``set_real`` overridden on one list by value reference,
-as in ``og5_fmi.fmi.pythonfmu_inverse`` (before its call checks): the floor of that
+as in ``og5_fmi.fmus.inverse_dynamics.pythonfmu`` (before its call checks): the floor of that
 adapter's design.
 """
 

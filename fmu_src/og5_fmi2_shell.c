@@ -156,7 +156,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
                          (unsigned)vr[i]);
             return fmi2Error;
         }
-        outputs |= vr[i] >= OG5_VR_OUT0 && vr[i] < OG5_VR_PAR0;
+        outputs |= OG5_IS_OUTPUT(vr[i]);
     }
     const fmi2Status status = st(og5_core_prepare_read(c, outputs));
     for (size_t i = 0; i < nvr; ++i)

@@ -210,7 +210,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
         return fmi3Error;
     int outputs = 0;
     for (size_t i = 0; i < nvr; ++i)
-        outputs |= (vr[i] >= OG5_VR_OUT0 && vr[i] < OG5_VR_PAR0) || vr[i] > OG5_VR_TIME;
+        outputs |= OG5_IS_OUTPUT(vr[i]) || vr[i] > OG5_VR_TIME;
     const fmi3Status status = st(og5_core_prepare_read(c, outputs));
     size_t k = 0;
     for (size_t i = 0; i < nvr; ++i) {

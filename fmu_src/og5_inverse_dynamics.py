@@ -1,13 +1,13 @@
 """Og5InverseDynamics: the pythonfmu adapter script (the class is
-:class:`og5_fmi.fmi.pythonfmu_inverse.Og5InverseDynamics`).
+:class:`og5_fmi.fmus.inverse_dynamics.pythonfmu.Og5InverseDynamics`).
 
 pythonfmu 0.7 runs this script again on every ``fmi2Instantiate`` and keeps every class it
 defines alive (see :mod:`og5_fmi.fmi.pythonfmu_slave`): it therefore only imports its class,
 and takes the reference to its module dictionary that pythonfmu releases each time.
 """
 
-from og5_fmi.fmi.pythonfmu_inverse import Og5InverseDynamics
 from og5_fmi.fmi.pythonfmu_slave import hold_module_dict
+from og5_fmi.fmus.inverse_dynamics.pythonfmu import Og5InverseDynamics
 
 __all__ = ["Og5InverseDynamics"]
 

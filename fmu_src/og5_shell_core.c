@@ -243,7 +243,7 @@ Og5Status og5_core_set(Og5Core *c, const char *fn, const unsigned vr[], size_t n
             og5_core_log(c, OG5_ERROR, "%s: unknown value reference %u", fn, (unsigned)vr[i]);
             return OG5_ERROR;
         }
-        if (vr[i] >= OG5_VR_OUT0 && vr[i] < OG5_VR_PAR0) {
+        if (OG5_IS_OUTPUT(vr[i])) {
             og5_core_log(c, OG5_ERROR, "%s: cannot set output %s", fn, og5_var_names[vr[i]]);
             return OG5_ERROR;
         }

@@ -21,6 +21,11 @@ enum { OG5_MODE_INSTANTIATED, OG5_MODE_INIT, OG5_MODE_STEP, OG5_MODE_TERMINATED 
 #define OG5_ANY_MODE 0xF
 #define OG5_M(m) (1 << (m))
 
+/* Whether the value reference vr is an output: OG5_VR_OUT0 <= vr < OG5_VR_PAR0, written so
+ * that a model without inputs (OG5_VR_OUT0 = 0) compiles without a type-limits warning. */
+#define OG5_IS_OUTPUT(vr) \
+    ((unsigned)(vr) - (unsigned)OG5_VR_OUT0 < (unsigned)(OG5_VR_PAR0 - OG5_VR_OUT0))
+
 /* The saved part of an instance after its tag. */
 typedef struct {
     double v[OG5_NVAR]; /* all variables by value reference */

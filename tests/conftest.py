@@ -24,7 +24,7 @@ def fmus(tmp_path_factory, machine):
     """All FMUs, built once per session into a temporary folder by the public
     ``og5_fmi.build_fmus`` (tests the build too: every FMU must be there)."""
     import og5_fmi
-    from og5_fmi.fmi.build import FMI3_NAMES, FMU_NAMES
+    from og5_fmi.fmus.build import FMI3_NAMES, FMU_NAMES
 
     dest = tmp_path_factory.mktemp("fmus")
     paths = og5_fmi.build_fmus(dest)  # FMI 2.0 and 3.0 (fmus3)
@@ -35,7 +35,7 @@ def fmus(tmp_path_factory, machine):
 @pytest.fixture(scope="session")
 def fmus3(fmus):
     """The native FMUs' FMI 3.0 variants (built with :func:`fmus`), by FMI 2.0 name."""
-    from og5_fmi.fmi import build as fmubuild
+    from og5_fmi.fmus import build as fmubuild
 
     dest = next(iter(fmus.values())).parent
     return {name[:-1]: dest / f"{name}.fmu" for name in fmubuild.FMI3_NAMES}

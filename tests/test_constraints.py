@@ -22,8 +22,9 @@ from og5_fmi.analysis.dynamics import check_task_samples, inverse_dynamics
 from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.analysis.trajectory import SMOOTH, paper_case
 from og5_fmi.errors import Og5Error, ToolAxisError
-from og5_fmi.fmi import contract, native_inverse
+from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
+from og5_fmi.fmus.inverse_dynamics import native as native_inverse
 from og5_fmi.model.constraints import (
     CONSTRAINTS,
     SINGULAR_TOL,

@@ -188,9 +188,9 @@ def test_fmu_error_in_the_python_loop_too(fmu, machine):
 def test_the_default_mechanism_is_the_native_fmu(monkeypatch, tmp_path, capsys, fmus):
     """Without ``fmu_path`` the loop runs on the generated C FMU; where no compiler can
     build it (and none is built), on the pythonfmu export, saying so in one line."""
-    from og5_fmi.fmi import build
+    from og5_fmi.fmus import build
 
-    monkeypatch.setattr(build, "default_fmu", lambda name, builders=None: fmus[name])
+    monkeypatch.setattr(build, "default_fmu", lambda name: fmus[name])
     assert build.default_mechanism_fmu() == fmus["Og5InverseDynamicsNative"]
     run = run_cosim(paper_case("traj1-phi90", law=SMOOTH), load_machine())
     assert run.fmu == "Og5InverseDynamicsNative.fmu"

@@ -16,10 +16,10 @@ from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.analysis.trajectory import SMOOTH, paper_case
 from og5_fmi.codegen.drive import drive_step_function
 from og5_fmi.drive.axis import default_motors, drive_for_axis
-from og5_fmi.drive.fmu import drive_fmu_values, fmu_parameters, home_load
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.fmi.native_drive import DRIVE_INPUTS, DRIVE_OUTPUTS, DRIVE_PARAMETERS
-from og5_fmi.fmi.native_joint import JOINT_INPUTS
+from og5_fmi.fmus.drive.native import DRIVE_INPUTS, DRIVE_OUTPUTS, DRIVE_PARAMETERS
+from og5_fmi.fmus.drive.values import drive_fmu_values, fmu_parameters, home_load
+from og5_fmi.fmus.joint.native import JOINT_INPUTS
 from og5_fmi.model.drive import total_inertia
 
 NAME = "Og5Drive"

@@ -32,11 +32,11 @@ from fmu_helpers import (
 
 from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.codegen.compile import WIN64
-from og5_fmi.fmi import build as fmubuild
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.fmi.native_drive import DRIVE_INPUTS, DRIVE_OUTPUTS
-from og5_fmi.fmi.native_joint import JOINT_INPUTS, JOINT_OUTPUTS
-from og5_fmi.fmi.native_trajectory import TRAJECTORY_NATIVE_OUTPUTS
+from og5_fmi.fmus import build as fmubuild
+from og5_fmi.fmus.drive.native import DRIVE_INPUTS, DRIVE_OUTPUTS
+from og5_fmi.fmus.joint.native import JOINT_INPUTS, JOINT_OUTPUTS
+from og5_fmi.fmus.trajectory.native import TRAJECTORY_NATIVE_OUTPUTS
 
 RTOL = 1e-12
 NATIVE = [n[:-1] for n in fmubuild.FMI3_NAMES]

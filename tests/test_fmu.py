@@ -23,9 +23,9 @@ from fmu_helpers import (
 import og5_fmi
 from og5_fmi.analysis.dynamics import inverse_dynamics
 from og5_fmi.analysis.trajectory import SMOOTH, MotionLaw, Trajectory, paper_case
-from og5_fmi.fmi import build as fmubuild
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
+from og5_fmi.fmus import build as fmubuild
 
 # ------------------------------------------------------------------ standard
 

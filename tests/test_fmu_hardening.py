@@ -450,7 +450,7 @@ def test_a_pythonfmu_fmu_with_an_older_adapter_script_is_rebuilt(paths, tmp_path
     """pythonfmu runs a later FMU's adapter script in the module namespace of the first one
     loaded; an older script can fail there and crash the host, so default_fmu rebuilds an
     FMU whose script is not the current source even at the same version."""
-    from og5_fmi.fmi import build
+    from og5_fmi.fmus import build
 
     fresh = paths["Og5InverseDynamics"]
     assert build._stale_adapter(fresh, "Og5InverseDynamics") is None

@@ -21,8 +21,8 @@ from pathlib import Path
 import pytest
 from fmu_helpers import OUTPUTS, check_fmu_resources
 
-from og5_fmi.fmi.build import FMU_NAMES
 from og5_fmi.fmi.instance import FmuInstance
+from og5_fmi.fmus.build import FMU_NAMES
 from og5_fmi.model.names import JOINTS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -118,10 +118,14 @@ def test_wheel_carries_the_data_files_and_fmu_sources(installed):
               "og5_fmi/fmi/sources/__init__.py",
               "og5_fmi/fmi/sources/og5_inverse_dynamics.py",
               "og5_fmi/fmi/sources/og5_trajectory.py", "og5_fmi/fmi/sources/og5_fmi2_shell.c",
-              "og5_fmi/fmi/sources/og5_checks.c", "og5_fmi/fmi/sources/og5_checks.h",
               "og5_fmi/fmi/sources/og5_model_hooks.h", "og5_fmi/fmi/sources/og5_repr.c",
-              "og5_fmi/fmi/sources/og5_inverse_fmu.c", "og5_fmi/fmi/sources/og5_joint_fmu.c",
-              "og5_fmi/fmi/sources/og5_drive_fmu.c"):
+              "og5_fmi/fmi/sources/og5_default_hooks.c",
+              "og5_fmi/fmus/inverse_dynamics/og5_checks.c",
+              "og5_fmi/fmus/inverse_dynamics/og5_checks.h",
+              "og5_fmi/fmus/inverse_dynamics/og5_inverse_fmu.c",
+              "og5_fmi/fmus/joint/og5_joint_fmu.c", "og5_fmi/fmus/drive/og5_drive_fmu.c",
+              "og5_fmi/fmus/trajectory/og5_trajectory_fmu.c",
+              "og5_fmi/codegen/c/og5_batch_loop.c"):
         assert f in names, f
     assert not [n for n in names if n.startswith(("models/", "fmu_src/", "tests/"))]
 

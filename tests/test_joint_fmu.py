@@ -16,7 +16,7 @@ from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, paper_case
 from og5_fmi.codegen import source as codegen
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.fmi.native_joint import JOINT_INPUTS, JOINT_OUTPUTS, home_joints
+from og5_fmi.fmus.joint.native import JOINT_INPUTS, JOINT_OUTPUTS, home_joints
 
 NAME = "Og5InverseDynamicsJoint"
 INS = [n for n, _, _ in JOINT_INPUTS]

@@ -36,8 +36,9 @@ from fmu_helpers import (
 from og5_fmi.analysis.dynamics import inverse_dynamics
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, paper_case
 from og5_fmi.codegen import source as codegen
-from og5_fmi.fmi import contract, native, native_inverse
+from og5_fmi.fmi import contract, native
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
+from og5_fmi.fmus.inverse_dynamics import native as native_inverse
 
 RTOL = 1e-12
 
@@ -177,7 +178,7 @@ def test_model_description_equals_the_pythonfmu_one(built):
 def test_sources_are_deterministic(machine):
     assert native_inverse.generated_sources(machine) == native_inverse.generated_sources(machine)
     # and across processes (sympy's cse must not depend on hash randomisation)
-    code = ("import hashlib; from og5_fmi.fmi import native_inverse as n; "
+    code = ("import hashlib; from og5_fmi.fmus.inverse_dynamics import native as n; "
             "s = n.generated_sources(); "
             "print(hashlib.sha256(repr(sorted(s.items())).encode()).hexdigest())")
     digests = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

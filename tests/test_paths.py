@@ -13,9 +13,9 @@ from og5_fmi import paths
 from og5_fmi.analysis.catalog import default_catalog_file, load_catalog
 from og5_fmi.analysis.params import default_machine_file, load_machine
 from og5_fmi.errors import Og5Error
-from og5_fmi.fmi import build as fmubuild
 from og5_fmi.fmi.description import rewrite_model_description
 from og5_fmi.fmi.source_files import source_dir, source_file
+from og5_fmi.fmus import build as fmubuild
 
 ROOT = Path(__file__).resolve().parents[1]
 

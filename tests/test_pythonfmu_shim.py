@@ -141,7 +141,7 @@ def test_shim_without_its_inner_binary_refuses_with_a_log_line(unzipped, tmp_pat
 
 def test_a_cached_fmu_without_the_shim_is_rebuilt(fmus, tmp_path):
     """default_fmu rebuilds a pythonfmu FMU of this version built before the shim."""
-    from og5_fmi.fmi import build
+    from og5_fmi.fmus import build
 
     fresh = fmus["Og5Trajectory"]
     assert build._stale_adapter(fresh, "Og5Trajectory") is None

@@ -16,10 +16,10 @@ from fmu_helpers import fmi_call, make_traj
 
 from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, MotionLaw, paper_case
-from og5_fmi.fmi import build as fmubuild
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.fmi.native_trajectory import (
+from og5_fmi.fmus import build as fmubuild
+from og5_fmi.fmus.trajectory.native import (
     TRAJECTORY_NATIVE_OUTPUTS,
     TRAJECTORY_NATIVE_PARAMETERS,
     default_trajectory,

@@ -33,7 +33,8 @@ from fmu_helpers import (
 )
 
 from og5_fmi.codegen.compile import WIN64, compile_shared
-from og5_fmi.fmi import native, native_inverse
+from og5_fmi.fmi import native
+from og5_fmi.fmus.inverse_dynamics import native as native_inverse
 
 RTOL = 1e-12
 #: DLLs every 64-bit Windows has: the binaries may import from these only.

@@ -11,7 +11,8 @@ The entry points a script needs are importable from here::
 Layers, bottom to top (each imports only from those below it):
 :mod:`~og5_fmi.model` (the one model over a number-type namespace),
 :mod:`~og5_fmi.codegen` (generated Python and C), :mod:`~og5_fmi.analysis` (numpy over
-samples), :mod:`~og5_fmi.fmi` (contract, FMU builders, fmpy layer), :mod:`~og5_fmi.drive`,
+samples), :mod:`~og5_fmi.fmi` (contract, modelDescription, the generic FMU builders, fmpy
+layer), :mod:`~og5_fmi.drive`, :mod:`~og5_fmi.fmus` (one folder per FMU, ``build_fmus``),
 :mod:`~og5_fmi.cosim`, :mod:`~og5_fmi.sizing`, :mod:`~og5_fmi.system` (systems of FMUs,
 SSP), :mod:`~og5_fmi.study` and :mod:`~og5_fmi.sweep`, :mod:`~og5_fmi.report`,
 :mod:`~og5_fmi.cli`.
@@ -49,7 +50,7 @@ _API = {
     "mass_matrix": "og5_fmi.analysis.dynamics",
     "inverse_dynamics_newton": "og5_fmi.analysis.newton_euler",
     # FMUs
-    "build_fmus": "og5_fmi.drive.fmu:build_all_fmus",  # all six, Og5Drive included
+    "build_fmus": "og5_fmi.fmus.build",  # all of them, FMI 2.0 and 3.0
     "FmuInstance": "og5_fmi.fmi.instance",
     # drives and the closed loop
     "AxisDrive": "og5_fmi.drive",
@@ -108,8 +109,8 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs
     )
     from og5_fmi.cosim import CosimError, CosimResult, run_cosim, run_monolithic
     from og5_fmi.drive import AxisDrive, drive_for_axis
-    from og5_fmi.drive.fmu import build_all_fmus as build_fmus
     from og5_fmi.fmi.instance import FmuInstance
+    from og5_fmi.fmus.build import build_fmus
     from og5_fmi.report import write_study, write_sweep
     from og5_fmi.sizing import DutyCycle, SizingMargins, motor_duty, select_motor, size_axis
     from og5_fmi.study import StudyConfig, StudyResult, load_config, run_study

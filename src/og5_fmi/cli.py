@@ -123,11 +123,10 @@ def cmd_dynamics(args) -> int:
 
 
 def cmd_build_fmu(args) -> int:
-    from og5_fmi.drive.fmu import FMU_BUILDERS
-    from og5_fmi.fmi.build import build_fmus, fmu_platforms
+    from og5_fmi.fmus.build import build_fmus, fmu_platforms
 
     versions = {"2": (2,), "3": (3,), "both": (2, 3)}[args.fmi_version]
-    for path in build_fmus(args.dest, args.params, FMU_BUILDERS, versions):
+    for path in build_fmus(args.dest, args.params, versions):
         print(f"wrote {path} (binaries: {', '.join(fmu_platforms(path))})")
     return 0
 

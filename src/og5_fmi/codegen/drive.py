@@ -350,7 +350,11 @@ def drive_fmu_c_sources(tr: DriveTrace | None = None) -> dict[str, str]:
               '#include "og5_drive_model.h"', "", *_bank_lines(tr)]
     for name, args, targets, exprs in helpers:
         used = set().union(*(e.free_symbols for e in exprs))
+        names = {x.name for x in used}
+        scalars = [a.split()[-1] for a in args.split(", ") if a.startswith("double ")]
         source += ["", f"void {name}({args})", "{"]
+        source += [f"    (void){a}; /* not used by the traced step */"
+                   for a in scalars if not a.startswith("*") and a not in names]
         source += [f"    const double {x.name} = d->{x.name};" for x in consts if x in used]
         source += [f"    {target} = {_emit(e, 'c')};"
                    for target, e in zip(targets, exprs, strict=True)]

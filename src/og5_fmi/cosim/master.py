@@ -85,8 +85,8 @@ from og5_fmi.cosim.steppers import FmuStepper, Stepper, make_stepper
 from og5_fmi.drive.axis import default_motors, make_drives
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
-from og5_fmi.fmi.build import default_fmu, default_mechanism_fmu
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
+from og5_fmi.fmus.build import default_fmu, default_mechanism_fmu
 
 __all__ = ["Coupling", "master_loop", "run_cosim", "run_fmu_loop"]
 
@@ -154,7 +154,7 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
     dt : float
         Communication step [s].
     fmu_path : path, optional
-        Mechanism FMU (default :func:`~og5_fmi.fmi.build.default_mechanism_fmu`: the native
+        Mechanism FMU (default :func:`~og5_fmi.fmus.build.default_mechanism_fmu`: the native
         ``Og5InverseDynamicsNative``; any FMU with the same contract, e.g. the pythonfmu
         export ``Og5InverseDynamics``).
     source : {"python", "fmu"}
@@ -272,7 +272,7 @@ def _stepper(kind: str, axes, L: float, q0, static, compiled: bool | None,
              drive_fmu) -> Stepper:
     """The drives for the loop: Og5Drive FMUs, the compiled bank or the generated Python."""
     if kind == "fmu":
-        from og5_fmi.drive.fmu import default_drive_fmu
+        from og5_fmi.fmus.build import default_drive_fmu
 
         return FmuStepper(axes, L, q0, static, Path(drive_fmu) if drive_fmu
                           else default_drive_fmu())

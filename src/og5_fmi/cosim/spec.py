@@ -132,7 +132,7 @@ class FmuOptions:
     Attributes
     ----------
     fmu_path : path, optional
-        Mechanism FMU (default :func:`~og5_fmi.fmi.build.default_mechanism_fmu`, the native
+        Mechanism FMU (default :func:`~og5_fmi.fmus.build.default_mechanism_fmu`, the native
         ``Og5InverseDynamicsNative``; any FMU with the contract, e.g. the pythonfmu export).
     source : {"python", "fmu"}
         The reference from the trajectory object, or from the ``Og5Trajectory`` FMU (only

@@ -180,10 +180,11 @@ class FmuStepper:
     """:class:`Stepper` over five ``Og5Drive`` FMUs (the drives as a systems tool runs them),
     with the forward kinematics in generated Python.
 
-    Each FMU gets its drive's parameters (:func:`og5_fmi.drive.fmu.fmu_parameters`), starts at
-    rest at ``q0`` holding the drive's static effort, and carries the drive's lumped inertia
-    as ``load_inertia``; the master's remainder f is passed as ``load_effort = f +
-    load_inertia * ddq_prev`` (the FMU holds ``load_effort - load_inertia * ddq_prev``, its
+    Each FMU gets its drive's parameters
+    (:func:`og5_fmi.fmus.drive.values.fmu_parameters`), starts at rest at ``q0`` holding
+    the drive's static effort, and carries the drive's lumped inertia as ``load_inertia``;
+    the master's remainder f is passed as ``load_effort = f + load_inertia * ddq_prev``
+    (the FMU holds ``load_effort - load_inertia * ddq_prev``, its
     ``ddq_prev`` being its ddq output before the latest, zero at rest), so the FMUs step as
     the in-process drives do (to rounding). A predictor step saves and
     restores the FMUs' state (``fmi2GetFMUstate``/``fmi2SetFMUstate``).
@@ -207,8 +208,8 @@ class FmuStepper:
 
     def __init__(self, drives: Sequence[AxisDrive], L: float, q0: Sequence[float],
                  static: Sequence[float], fmu) -> None:
-        from og5_fmi.drive.fmu import fmu_parameters
         from og5_fmi.fmi.instance import FmuInstance
+        from og5_fmi.fmus.drive.values import fmu_parameters
 
         self.drives = list(drives)
         self._fk = task_row_function()

@@ -1,20 +1,12 @@
 """Servo drives of the five axes: transmission, cascade tuning, the drive model with its
 python-control analysis, the per-step :class:`AxisDrive` (generated straight-line Python of
 the one drive step in :mod:`og5_fmi.model.drive`) and the compiled :class:`DriveBank`
-(generated C of the same step) that the co-simulation's inner loop uses; and the drive's
-``Og5Drive`` FMU (:mod:`og5_fmi.drive.fmu`: its parameter values, start values and build)."""
+(generated C of the same step) that the co-simulation's inner loop uses. The drive's
+``Og5Drive`` FMU is :mod:`og5_fmi.fmus.drive`, a layer up (:mod:`og5_fmi.drive.fmu` is a
+deprecated alias of it)."""
 
 from og5_fmi.drive.axis import AxisDrive, DriveOutput, default_motors, drive_for_axis, make_drives
 from og5_fmi.drive.bank import DriveBank
-from og5_fmi.drive.fmu import (
-    FMU_BUILDERS,
-    build_all_fmus,
-    build_drive_fmu,
-    default_drive_fmu,
-    drive_fmu_values,
-    fmu_parameters,
-    home_load,
-)
 from og5_fmi.drive.model import (
     BACKDRIVING,
     MOTORING,
@@ -30,6 +22,5 @@ __all__ = [
     "BACKDRIVING", "DEFAULT_CURRENT_BANDWIDTH", "MOTORING", "AxisDrive", "ControlResult",
     "DriveBank", "DriveModel", "DriveOutput", "SampleResult", "Transmission", "Tuning",
     "TuningRule", "as_transmission", "default_motors", "default_tuning", "drive_for_axis",
-    "drive_rhs", "make_drives", "FMU_BUILDERS", "build_all_fmus", "build_drive_fmu",
-    "default_drive_fmu", "drive_fmu_values", "fmu_parameters", "home_load",
+    "drive_rhs", "make_drives",
 ]

@@ -1,14 +1,17 @@
-"""The FMI layer: the FMU contract, builders, the native FMU and the fmpy wrapper.
+"""The FMI layer: the model-independent parts of every FMU, and the fmpy wrapper.
 
 :mod:`~og5_fmi.fmi.contract` (variables, units, checks of the FMU interface),
-:mod:`~og5_fmi.fmi.build` (pythonfmu builds, :func:`build_fmus`),
-:mod:`~og5_fmi.fmi.native` (the generic native-FMU builder: one FMI 2.0 shell over generated C;
-the models :mod:`~og5_fmi.fmi.native_inverse`, :mod:`~og5_fmi.fmi.native_joint`,
-:mod:`~og5_fmi.fmi.native_drive`, :mod:`~og5_fmi.fmi.native_trajectory`),
-:mod:`~og5_fmi.fmi.description` (modelDescription.xml, FMI 2.0 and 3.0),
-:mod:`~og5_fmi.fmi.instance` (:class:`FmuInstance`, a thin layer over fmpy's FMU2Slave) and
-:mod:`~og5_fmi.fmi.source_files`. Names resolve on first use: a pythonfmu FMU imports
-``og5_fmi.fmi.contract`` in every instance and must not pay for the builders.
+:mod:`~og5_fmi.fmi.description` (modelDescription.xml, FMI 2.0 and 3.0: one writer),
+:mod:`~og5_fmi.fmi.native` (the generic native-FMU builder: one FMI 2.0 and one FMI 3.0 shell
+over a model's generated C and hooks, ``fmu_src/``), :mod:`~og5_fmi.fmi.pythonfmu_build`
+(the generic pythonfmu build step) with the pythonfmu runtime
+(:mod:`~og5_fmi.fmi.pythonfmu_slave`, :mod:`~og5_fmi.fmi.pythonfmu_shim`,
+:mod:`~og5_fmi.fmi.pythonfmu_exit`), :mod:`~og5_fmi.fmi.instance` (:class:`FmuInstance`, a
+thin layer over fmpy's FMU2Slave) and :mod:`~og5_fmi.fmi.source_files`. The models
+themselves and the one ``build_fmus`` are :mod:`og5_fmi.fmus` (above the drive layer;
+:mod:`og5_fmi.fmi.build` is a deprecated alias of it). Names resolve on first use: a
+pythonfmu FMU imports ``og5_fmi.fmi.contract`` in every instance and must not pay for the
+builders.
 """
 
 from og5_fmi.lazy import lazy_exports
@@ -36,10 +39,13 @@ _API = {
     "SOURCES_PACKAGE": "og5_fmi.fmi.source_files",
     "source_dir": "og5_fmi.fmi.source_files",
     "source_file": "og5_fmi.fmi.source_files",
+    "model_source": "og5_fmi.fmi.source_files",
+    "pythonfmu_build": "og5_fmi.fmi.pythonfmu_build",
     "FMI_HEADERS": "og5_fmi.fmi.native",
     "FMI3_HEADERS": "og5_fmi.fmi.native",
     "FMI3_SHELL_SOURCES": "og5_fmi.fmi.native",
     "fmi_identifier": "og5_fmi.fmi.native",
+    "DEFAULT_HOOKS": "og5_fmi.fmi.native",
     "LOG_CATEGORIES": "og5_fmi.fmi.native",
     "NativeSpec": "og5_fmi.fmi.native",
     "build_native_fmu": "og5_fmi.fmi.native",
@@ -49,40 +55,6 @@ _API = {
     "model_description": "og5_fmi.fmi.native",
     "platform_binaries": "og5_fmi.fmi.native",
     "platform_tag": "og5_fmi.fmi.native",
-    "DESCRIPTION": "og5_fmi.fmi.native_inverse",
-    "MODEL_IDENTIFIER": "og5_fmi.fmi.native_inverse",
-    "NONNEGATIVE": "og5_fmi.fmi.native_inverse",
-    "build_model_library": "og5_fmi.fmi.native_inverse",
-    "build_native": "og5_fmi.fmi.build",
-    "generated_sources": "og5_fmi.fmi.native_inverse",
-    "model_library_name": "og5_fmi.fmi.native_inverse",
-    "start_values": "og5_fmi.fmi.native_inverse",
-    "JOINT_INPUTS": "og5_fmi.fmi.native_joint",
-    "JOINT_OUTPUTS": "og5_fmi.fmi.native_joint",
-    "build_joint": "og5_fmi.fmi.build",
-    "home_joints": "og5_fmi.fmi.native_joint",
-    "joint_spec": "og5_fmi.fmi.native_joint",
-    "DRIVE_INPUTS": "og5_fmi.fmi.native_drive",
-    "DRIVE_OUTPUTS": "og5_fmi.fmi.native_drive",
-    "DRIVE_PARAMETERS": "og5_fmi.fmi.native_drive",
-    "build_drive": "og5_fmi.fmi.native_drive",
-    "drive_spec": "og5_fmi.fmi.native_drive",
-    "parameters_from_constants": "og5_fmi.fmi.native_drive",
-    "TRAJECTORY_NATIVE_OUTPUTS": "og5_fmi.fmi.native_trajectory",
-    "TRAJECTORY_NATIVE_PARAMETERS": "og5_fmi.fmi.native_trajectory",
-    "build_trajectory_native": "og5_fmi.fmi.build",
-    "default_trajectory": "og5_fmi.fmi.native_trajectory",
-    "trajectory_spec": "og5_fmi.fmi.native_trajectory",
-    "Builder": "og5_fmi.fmi.build",
-    "FMU_NAMES": "og5_fmi.fmi.build",
-    "FMI3_NAMES": "og5_fmi.fmi.build",
-    "build_fmus": "og5_fmi.fmi.build",
-    "build_inverse_dynamics": "og5_fmi.fmi.build",
-    "build_trajectory": "og5_fmi.fmi.build",
-    "default_fmu": "og5_fmi.fmi.build",
-    "fmu_platforms": "og5_fmi.fmi.build",
-    "fmu_version": "og5_fmi.fmi.build",
-    "trajectory_defaults": "og5_fmi.fmi.build",
     "FmuCallError": "og5_fmi.fmi.instance",
     "FmuInstance": "og5_fmi.fmi.instance",
     "LogRecord": "og5_fmi.fmi.instance",

@@ -21,9 +21,9 @@ dependencies. From it come:
   cross-compiled with mingw-w64 when it is installed.
 
 Everything is deterministic: the same spec gives the same sources byte for byte (the GUID is
-a UUID5 of them). The models: :mod:`og5_fmi.fmi.native_inverse`,
-:mod:`og5_fmi.fmi.native_joint`, :mod:`og5_fmi.fmi.native_drive`,
-:mod:`og5_fmi.fmi.native_trajectory`.
+a UUID5 of them). The models, one folder each with its spec, build step and hooks:
+:mod:`og5_fmi.fmus.inverse_dynamics.native`, :mod:`og5_fmi.fmus.joint.native`,
+:mod:`og5_fmi.fmus.drive.native`, :mod:`og5_fmi.fmus.trajectory.native`.
 """
 
 from __future__ import annotations

@@ -1,9 +1,12 @@
-"""Where the FMU sources are: the pythonfmu adapters and the native FMU's C glue.
+"""Where the FMU sources are: the generic ones and each model's own.
 
-They live in the checkout's top-level ``fmu_src/`` and ship in the wheel as the package
-``og5_fmi.fmi.sources`` (pyproject ``package-dir``). The sources belong to the og5_fmi that
-runs: from a checkout (editable install or ``PYTHONPATH=src``) its ``fmu_src/``, else the
-installed package, found through :mod:`importlib.resources`.
+The generic sources (the native FMUs' shells, core, hook interface and default hooks, the
+pythonfmu adapters and GUID shim) live in the checkout's top-level ``fmu_src/`` and ship in
+the wheel as the package ``og5_fmi.fmi.sources`` (pyproject ``package-dir``). The sources
+belong to the og5_fmi that runs: from a checkout (editable install or ``PYTHONPATH=src``)
+its ``fmu_src/``, else the installed package, found through :mod:`importlib.resources`.
+A model's own C (its hooks, e.g. ``og5_fmi.fmus.joint``'s ``og5_joint_fmu.c``) is package
+data of its model's folder: :func:`model_source`.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from pathlib import Path
 from og5_fmi.errors import Og5Error
 from og5_fmi.paths import checkout_root, resource_path
 
-__all__ = ["SOURCES_PACKAGE", "source_dir", "source_file"]
+__all__ = ["SOURCES_PACKAGE", "model_source", "source_dir", "source_file"]
 
 #: The installed package holding the FMU sources.
 SOURCES_PACKAGE = "og5_fmi.fmi.sources"
@@ -46,6 +49,21 @@ def source_file(name: str) -> Path:
         No such file among the FMU sources.
     """
     path = source_dir() / name
+    if not path.is_file():
+        raise Og5Error(f"FMU source {name!r} not found in {path.parent}")
+    return path
+
+
+def model_source(package: str, name: str) -> Path:
+    """One C file of a model's folder by name (package data of ``package``, e.g.
+    ``model_source("og5_fmi.fmus.joint", "og5_joint_fmu.c")``).
+
+    Raises
+    ------
+    Og5Error
+        No such file in that package.
+    """
+    path = resource_path(package, name)
     if not path.is_file():
         raise Og5Error(f"FMU source {name!r} not found in {path.parent}")
     return path

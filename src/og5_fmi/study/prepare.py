@@ -16,7 +16,7 @@ from og5_fmi.analysis.catalog import Catalog, Motor, load_catalog
 from og5_fmi.analysis.dynamics import check_task_samples
 from og5_fmi.analysis.params import Machine, load_machine
 from og5_fmi.errors import Og5Error, ParameterError
-from og5_fmi.fmi.build import default_mechanism_fmu
+from og5_fmi.fmus.build import default_mechanism_fmu
 from og5_fmi.schema import MAX_COSIM_STEPS, check_limit
 from og5_fmi.sizing.loads import load_loads, preload_drag_torque, study_friction
 from og5_fmi.sizing.mechanics import screw_speed_limit
@@ -161,7 +161,7 @@ def prepare(config: StudyConfig, fmu: str | Path | None = None) -> Prepared:
         The study; relative file names are resolved against ``config.base_dir``.
     fmu : path, optional
         Mechanism FMU (default: the native ``Og5InverseDynamicsNative``,
-        :func:`og5_fmi.fmi.build.default_mechanism_fmu`, built on first use).
+        :func:`og5_fmi.fmus.build.default_mechanism_fmu`, built on first use).
 
     Raises
     ------

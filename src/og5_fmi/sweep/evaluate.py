@@ -146,7 +146,7 @@ def load_context(config_json: str) -> _Context:
     lib = _load_native(machine) if cfg.backend == "native" else None
     fmu = None
     if cfg.closed_loop:  # built here (first in the main process), before any worker needs it
-        from og5_fmi.fmi.build import default_mechanism_fmu
+        from og5_fmi.fmus.build import default_mechanism_fmu
 
         fmu = default_mechanism_fmu()
     return _Context(cfg, machine, motors, cat.ball_screw, base, cfg.offsets(), cfg.designs(),

@@ -32,10 +32,10 @@ from og5_fmi.analysis.params import Machine
 from og5_fmi.cosim.result import CosimResult
 from og5_fmi.cosim.sources import ArraySource
 from og5_fmi.drive.axis import AxisDrive, make_drives
-from og5_fmi.drive.fmu import FMU_BUILDERS, fmu_parameters
 from og5_fmi.fmi import contract
-from og5_fmi.fmi.build import default_fmu
 from og5_fmi.fmi.instance import FmuInstance
+from og5_fmi.fmus.build import default_fmu
+from og5_fmi.fmus.drive.values import fmu_parameters
 from og5_fmi.model.names import JOINTS
 from og5_fmi.system.package import write_ssp
 from og5_fmi.system.reference import REFERENCE_NAME
@@ -97,7 +97,7 @@ def start_state(trajectory, machine: Machine, mechanism_fmu: str | Path):
 
 def drive_parameters(drive: AxisDrive, q0: float, effort0: float) -> dict[str, float]:
     """The ``Og5Drive`` values of an in-process drive (its parameters,
-    :func:`og5_fmi.drive.fmu.fmu_parameters`) and its input start values at rest at ``q0``
+    :func:`og5_fmi.fmus.drive.values.fmu_parameters`) and its input start values at rest at ``q0``
     [m | rad] holding ``effort0`` [N | N.m] with its lumped inertia (the drive initialises
     from its inputs: a master that propagates none, like fmpy.ssp, starts from these)."""
     return fmu_parameters(drive) | {"q_ref": q0, "dq_ref": 0.0, "ddq_ref": 0.0,
@@ -172,7 +172,7 @@ def closed_loop_system(trajectory, machine: Machine,
 
 def default_fmus() -> dict[str, Path]:
     """The three FMUs of the package (built on first use, :func:`default_fmu`)."""
-    return {f: default_fmu(f.removesuffix(".fmu"), FMU_BUILDERS)
+    return {f: default_fmu(f.removesuffix(".fmu"))
             for f in (TRAJECTORY_FMU, MECHANISM_FMU, DRIVE_FMU)}
 
 

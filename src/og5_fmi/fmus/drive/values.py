@@ -5,9 +5,9 @@
 period); :func:`drive_fmu_values` those of an axis with the catalogue's default motor (the
 paper's NX430 EAF with the default ball screw for rho_1..3, FFA 20-80 for theta_1, 2), the
 default tuning for the mechanism's M_ii at home, and the input start values at rest at home.
-:func:`build_drive_fmu` builds the FMU with them (:mod:`og5_fmi.fmi.native_drive`; the FMI
-layer cannot tune a drive, so the build of Og5Drive is passed to
-:func:`og5_fmi.fmi.build.build_fmus` as :data:`FMU_BUILDERS`).
+:func:`build_drive_fmu` builds the FMU with them (:mod:`og5_fmi.fmus.drive.native`); it is
+Og5Drive's builder in :func:`og5_fmi.fmus.build.build_fmus`, which sits above the drive
+layer for that reason.
 """
 
 from __future__ import annotations
@@ -19,15 +19,14 @@ from og5_fmi.analysis.params import Machine, load_machine
 from og5_fmi.drive.axis import AxisDrive, default_motors, drive_for_axis
 from og5_fmi.drive.transmission import Transmission
 from og5_fmi.drive.tuning import Tuning
-from og5_fmi.fmi import contract, native_drive
-from og5_fmi.fmi.build import build_fmus, default_fmu
-from og5_fmi.fmi.native_inverse import start_values
-from og5_fmi.fmi.native_joint import home_joints
+from og5_fmi.fmi import contract
+from og5_fmi.fmus.drive import native as native_drive
+from og5_fmi.fmus.inverse_dynamics.native import start_values
+from og5_fmi.fmus.joint.native import home_joints
 from og5_fmi.model.dynamics import OUTPUT_NAMES
 from og5_fmi.model.names import EFFORTS, JOINT_MOTION, JOINTS
 
-__all__ = ["FMU_BUILDERS", "build_all_fmus", "build_drive_fmu", "default_drive_fmu",
-           "drive_fmu_values", "fmu_parameters", "home_load"]
+__all__ = ["build_drive_fmu", "drive_fmu_values", "fmu_parameters", "home_load"]
 
 
 def fmu_parameters(drive: AxisDrive) -> dict[str, float]:
@@ -105,23 +104,3 @@ def build_drive_fmu(dest: Path | None = None, machine: Machine | None = None,
     screw); ``kwargs`` go to :func:`drive_fmu_values`."""
     parameters, inputs = drive_fmu_values(axis, machine, **kwargs)
     return native_drive.build_drive(parameters, inputs, dest, fmi_version)
-
-
-#: The builders of the FMUs the FMI layer cannot build alone (pass to
-#: :func:`og5_fmi.fmi.build.build_fmus` and :func:`~og5_fmi.fmi.build.default_fmu`).
-FMU_BUILDERS = {"Og5Drive": build_drive_fmu}
-
-
-def build_all_fmus(dest: Path | None = None, machine_file: str | None = None,
-                   fmi_versions: tuple[int, ...] = (2, 3)) -> list[Path]:
-    """Build every FMU, Og5Drive included, into ``dest`` (default
-    :func:`~og5_fmi.paths.fmu_dir`): the six FMI 2.0 ones and the four native FMI 3.0
-    variants; their paths in :data:`~og5_fmi.fmi.build.FMU_NAMES` then
-    :data:`~og5_fmi.fmi.build.FMI3_NAMES` order. This is the public ``og5_fmi.build_fmus``."""
-    return build_fmus(dest, machine_file, FMU_BUILDERS, fmi_versions)
-
-
-def default_drive_fmu() -> Path:
-    """``Og5Drive.fmu`` in :func:`~og5_fmi.paths.fmu_dir`, built there first when missing or
-    built by another og5-fmi version (:func:`og5_fmi.fmi.build.default_fmu`)."""
-    return default_fmu("Og5Drive", FMU_BUILDERS)

@@ -2,7 +2,7 @@
 
 The model is C printed from the traced model (:func:`og5_fmi.codegen.source.c_source`),
 behind the generic shell (:mod:`og5_fmi.fmi.native`) with the hooks of
-``fmu_src/og5_inverse_fmu.c`` and the input/parameter checks of ``fmu_src/og5_checks.c``
+``og5_inverse_fmu.c`` and the input/parameter checks of ``og5_checks.c`` (this folder's C)
 (the C twin of :func:`og5_fmi.fmi.contract.input_problem` and
 :func:`~og5_fmi.fmi.contract.parameter_problem`; its input rules generated from
 :mod:`og5_fmi.model.constraints`). Its variables, value references, units, descriptions
@@ -27,20 +27,32 @@ from og5_fmi.codegen import source as codegen
 from og5_fmi.codegen.compile import compile_shared
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.native import NativeSpec, build_native_fmu, c_array, c_double, fmu_sources
-from og5_fmi.fmi.source_files import source_file
+from og5_fmi.fmi.source_files import model_source, source_file
 from og5_fmi.model.constraints import SINGULAR_TOL, UNIT_TOL
 from og5_fmi.model.dynamics import PARAM_NAMES
 from og5_fmi.model.names import WRIST_BODIES
 
 __all__ = ["CHECK_SOURCES", "DESCRIPTION", "MODEL_IDENTIFIER", "NONNEGATIVE",
-           "build_model_library", "build_native", "generated_sources", "model_library_name",
+           "SOURCES", "build_model_library", "build_native", "check_sources", "generated_sources",
+           "model_library_name",
            "native_spec", "parameter_contract", "start_values"]
 
 #: modelIdentifier (and model name) of the native FMU.
 MODEL_IDENTIFIER = "Og5InverseDynamicsNative"
 
-#: Hand-written C of the inverse-dynamics models (in ``fmu_src/``): checks and repr.
+#: Hand-written C of the inverse-dynamics models: the checks (this folder's, also the
+#: joint-space FMU's) and the shell's repr (``fmu_src/``).
 CHECK_SOURCES = ("og5_checks.c", "og5_checks.h", "og5_repr.c", "og5_repr.h")
+
+#: The package holding this model's C (its hooks ``og5_inverse_fmu.c``, ``og5_checks.*``).
+SOURCES = __package__
+
+
+def check_sources() -> dict[str, str]:
+    """The texts of :data:`CHECK_SOURCES` by name (the checks of this folder, the repr of
+    the shell's sources)."""
+    return {name: (model_source(SOURCES, name) if name.startswith("og5_checks")
+                   else source_file(name)).read_text() for name in CHECK_SOURCES}
 
 #: Parameters that must be >= 0 (those of contract.parameter_problem, same order).
 NONNEGATIVE = contract.NONNEGATIVE_PARAMETERS
@@ -92,8 +104,8 @@ def native_spec(machine: Machine | None = None, tr=None) -> NativeSpec:
     tr = tr or codegen.trace()
     files = {"og5_model.c": codegen.c_source(tr), "og5_model.h": codegen.c_header(tr),
              "og5_constraints.h": checks_codegen.constraints_header()}
-    for name in (*CHECK_SOURCES, "og5_inverse_fmu.c"):
-        files[name] = source_file(name).read_text()
+    files.update(check_sources())
+    files["og5_inverse_fmu.c"] = model_source(SOURCES, "og5_inverse_fmu.c").read_text()
     return NativeSpec(
         MODEL_IDENTIFIER, DESCRIPTION, contract.INPUTS, contract.OUTPUTS, contract.PARAMETERS,
         tuple(start_values(machine)), files, parameter_contract(),

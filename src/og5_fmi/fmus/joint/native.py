@@ -11,7 +11,7 @@ composed with the inverse dynamics, traced together
 (:func:`og5_fmi.codegen.source.trace_joint`). Bad inputs (NaN/Inf, joints whose forward
 kinematics has no solution or leaves the working mode, a pose outside the stroke, a wrist
 singularity or outside the wrist range) make the step return fmi2Error with a log naming the
-input, its value and the time (``fmu_src/og5_joint_fmu.c``; rules generated from
+input, its value and the time (``og5_joint_fmu.c`` in this folder; rules generated from
 :mod:`og5_fmi.model.constraints`). Input start values: the home pose (the cube centre
 ``machine.geometry.dr``, tool down, at rest) in joints.
 """
@@ -24,8 +24,8 @@ from og5_fmi.codegen import source as codegen
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.native import NativeSpec, build_native_fmu
-from og5_fmi.fmi.native_inverse import CHECK_SOURCES, parameter_contract
-from og5_fmi.fmi.source_files import source_file
+from og5_fmi.fmi.source_files import model_source
+from og5_fmi.fmus.inverse_dynamics.native import check_sources, parameter_contract
 from og5_fmi.model.dynamics import PARAM_NAMES
 from og5_fmi.model.kinematics import three_axis_ik_c
 from og5_fmi.model.names import (
@@ -77,8 +77,8 @@ def joint_spec(machine: Machine | None = None) -> NativeSpec:
              "og5_model.h": codegen.c_header(codegen.trace()),  # task layout, OG5_NPARAM
              "og5_constraints.h": checks_codegen.constraints_header(),
              "og5_fk_constraints.h": checks_codegen.fk_constraints_header()}
-    for name in (*CHECK_SOURCES, "og5_joint_fmu.c"):
-        files[name] = source_file(name).read_text()
+    files.update(check_sources())
+    files["og5_joint_fmu.c"] = model_source(__package__, "og5_joint_fmu.c").read_text()
     defaults = contract.default_parameters(machine)
     start = (home_joints(machine) + (0.0,) * 3 + (0.0,) * len(JOINT_OUTPUTS)
              + tuple(float(defaults[n]) for n, _, _ in contract.PARAMETERS))

@@ -8,11 +8,12 @@ current time: after ``fmi2DoStep(t, h)`` at ``t + h``. Parameters: those of the 
 ``Og5Trajectory`` (:data:`og5_fmi.fmi.contract.TRAJECTORY_PARAMETERS`, same names and units)
 and the leg length ``L`` of the inverse kinematics; start values: the paper's Traj I,
 phi = 90 deg, smooth law on the machine's cube centre
-(:func:`og5_fmi.fmi.build.trajectory_defaults` and ``machine.geometry.L``).
+(:func:`og5_fmi.fmus.trajectory.pythonfmu_build.trajectory_defaults` and
+``machine.geometry.L``).
 DefaultExperiment stop time: that cycle's duration.
 
 The C is the trajectory source generated from the one model
-(:mod:`og5_fmi.codegen.trajectory`); the hooks (``fmu_src/og5_trajectory_fmu.c``) check the
+(:mod:`og5_fmi.codegen.trajectory`); the hooks (``og5_trajectory_fmu.c`` in this folder) check the
 parameters with its ``og5_trajectory_check`` (fmi2ExitInitializationMode fails with the
 Python classes' message) and evaluate it at the time. A path that leaves the workspace
 gives non-finite joint values: the step returns fmi2Error with a log naming the output, its
@@ -27,7 +28,7 @@ from og5_fmi.codegen import trajectory as traj_codegen
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.native import NativeSpec, build_native_fmu
-from og5_fmi.fmi.source_files import source_file
+from og5_fmi.fmi.source_files import model_source, source_file
 from og5_fmi.model.names import JOINT_MOTION, TASK_MOTION
 
 __all__ = ["DESCRIPTION", "MODEL_IDENTIFIER", "TRAJECTORY_NATIVE_OUTPUTS",
@@ -72,8 +73,8 @@ def trajectory_spec(machine: Machine | None = None) -> NativeSpec:
     prm = traj.model_parameters(machine.geometry.L)
     files = {"og5_trajectory.c": traj_codegen.trajectory_c_source(),
              "og5_trajectory.h": traj_codegen.trajectory_c_header(),
-             **{n: source_file(n).read_text()
-                for n in ("og5_repr.c", "og5_repr.h", "og5_trajectory_fmu.c")}}
+             **{n: source_file(n).read_text() for n in ("og5_repr.c", "og5_repr.h")},
+             "og5_trajectory_fmu.c": model_source(__package__, "og5_trajectory_fmu.c").read_text()}
     start = ((0.0,) * len(TRAJECTORY_NATIVE_OUTPUTS)
              + tuple(float(prm[n]) for n, _, _ in TRAJECTORY_NATIVE_PARAMETERS))
     return NativeSpec(
