@@ -18,7 +18,7 @@ from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, MotionLaw, paper_case
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.fmus import build as fmubuild
+from og5_fmi.fmus.trajectory.pythonfmu_build import trajectory_defaults
 from og5_fmi.fmus.trajectory.native import (
     TRAJECTORY_NATIVE_OUTPUTS,
     TRAJECTORY_NATIVE_PARAMETERS,
@@ -88,7 +88,7 @@ def test_start_values_are_the_paper_case_on_the_machine(fmus, machine):
     with FmuInstance(fmus[NAME]) as inst:
         start = {v.name: float(v.start) for v in inst.model_description.modelVariables
                  if v.causality == "parameter"}
-    assert start == {**fmubuild.trajectory_defaults(machine), "L": machine.geometry.L}
+    assert start == {**trajectory_defaults(machine), "L": machine.geometry.L}
     with zipfile.ZipFile(fmus[NAME]) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
     stop = float(root.find("DefaultExperiment").get("stopTime"))

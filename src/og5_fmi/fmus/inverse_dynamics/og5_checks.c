@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "og5_contract.h"
+#include "og5_model_hooks.h"
 #include "og5_model.h"
 #include "og5_constraints.h"
 
@@ -176,4 +177,12 @@ int og5_parameter_problem(const double *fp, char *msg, size_t size)
         }
     }
     return 0;
+}
+
+/* The parameters hook (og5_model_hooks.h) of both inverse-dynamics FMUs
+ * (Og5InverseDynamicsNative, Og5InverseDynamicsJoint: the same parameters and checks). */
+int og5_model_parameters(const double *v, double *w, char *msg, size_t size)
+{
+    og5_model_params(v + OG5_VR_PAR0, w); /* w: the model parameters (OG5_NPARAM) */
+    return og5_parameter_problem(v + OG5_VR_PAR0, msg, size);
 }

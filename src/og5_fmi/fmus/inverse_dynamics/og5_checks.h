@@ -5,6 +5,8 @@
  * (og5_constraints.h), the messages and the parameter checks are written by hand and
  * tested against the Python side (tests/test_native.py, tests/test_constraints.py).
  * fp: FMU parameters in contract.PARAMETERS order; u: inputs in contract.INPUTS order.
+ * og5_checks.c also defines the parameters hook og5_model_parameters (og5_model_hooks.h)
+ * of both FMUs that compile it (Og5InverseDynamicsNative, Og5InverseDynamicsJoint).
  */
 #ifndef OG5_CHECKS_H
 #define OG5_CHECKS_H

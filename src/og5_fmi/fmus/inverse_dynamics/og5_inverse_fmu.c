@@ -2,7 +2,8 @@
  * feedthrough. The outputs are the generated model (og5_model.c) of the current inputs,
  * after the input checks (og5_checks.c); the parameters are checked when they change.
  * Also compiled into the pythonfmu FMU's ctypes model library (og5_checked_evaluate).
- * og5_model_start and og5_model_step: the defaults (og5_default_hooks.c). */
+ * og5_model_parameters: og5_checks.c's; og5_model_start and og5_model_step: the defaults
+ * (og5_default_hooks.c). */
 #include "og5_checks.h"
 #include "og5_contract.h"
 #include "og5_model_hooks.h"
@@ -18,12 +19,6 @@ int og5_checked_evaluate(const double *u, const double *fp, const double *prm, d
 }
 
 const char *og5_model_hash(void) { return OG5_MODEL_HASH; }
-
-int og5_model_parameters(const double *v, double *w, char *msg, size_t size)
-{
-    og5_model_params(v + OG5_VR_PAR0, w); /* w: the model parameters (OG5_NPARAM) */
-    return og5_parameter_problem(v + OG5_VR_PAR0, msg, size);
-}
 
 int og5_model_outputs(double time, double *v, const double *s, const double *w, int stepping,
                       char *msg, size_t size)

@@ -8,7 +8,8 @@
  * the joints give (reach, stroke, wrist singularity and range), all generated from
  * og5_fmi.model.constraints. This file holds the order and the messages, which name the
  * joint inputs. The parameters and their checks are Og5InverseDynamicsNative's (og5_checks.c).
- * og5_model_start and og5_model_step: the defaults (og5_default_hooks.c).
+ * og5_model_parameters: og5_checks.c's; og5_model_start and og5_model_step: the defaults
+ * (og5_default_hooks.c).
  */
 #include <math.h>
 #include <stdio.h>
@@ -97,12 +98,6 @@ static int pose_problem(const double *u, const double *ut, const double *fp, cha
         break;
     }
     return 1;
-}
-
-int og5_model_parameters(const double *v, double *w, char *msg, size_t size)
-{
-    og5_model_params(v + OG5_VR_PAR0, w); /* w: the model parameters (OG5_NPARAM) */
-    return og5_parameter_problem(v + OG5_VR_PAR0, msg, size);
 }
 
 int og5_model_outputs(double time, double *v, const double *s, const double *w, int stepping,
