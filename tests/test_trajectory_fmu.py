@@ -18,12 +18,12 @@ from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, MotionLaw, paper_case
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.fmus.trajectory.pythonfmu_build import trajectory_defaults
 from og5_fmi.fmus.trajectory.native import (
     TRAJECTORY_NATIVE_OUTPUTS,
     TRAJECTORY_NATIVE_PARAMETERS,
     default_trajectory,
 )
+from og5_fmi.fmus.trajectory.pythonfmu_build import trajectory_defaults
 
 NAME = "Og5TrajectoryNative"
 OUTS = [n for n, _, _ in TRAJECTORY_NATIVE_OUTPUTS]
