@@ -2,7 +2,7 @@
  *
  * og5_fmi2_shell.c (FMI 2.0) and og5_fmi3_shell.c (FMI 3.0) are thin adapters over this
  * core: it keeps the variables, the model state and the state machine of one instance,
- * calls the model's hooks (og5_fmi2_shell.h), formats the log messages and saves, copies,
+ * calls the model's hooks (og5_model_hooks.h), formats the log messages and saves, copies,
  * serializes and checks FMU states. Statuses are the neutral Og5Status (the values of
  * fmi2Status and fmi3Status); the shell maps them and passes the messages on to its
  * importer through Og5Core.log. A saved FMU state is plain data: the shell's tag
@@ -20,6 +20,11 @@ enum { OG5_MODE_INSTANTIATED, OG5_MODE_INIT, OG5_MODE_STEP, OG5_MODE_TERMINATED 
 
 #define OG5_ANY_MODE 0xF
 #define OG5_M(m) (1 << (m))
+
+/* Whether the value reference vr is an output: OG5_VR_OUT0 <= vr < OG5_VR_PAR0, written so
+ * that a model without inputs (OG5_VR_OUT0 = 0) compiles without a type-limits warning. */
+#define OG5_IS_OUTPUT(vr) \
+    ((unsigned)(vr) - (unsigned)OG5_VR_OUT0 < (unsigned)(OG5_VR_PAR0 - OG5_VR_OUT0))
 
 /* The saved part of an instance after its tag. */
 typedef struct {
