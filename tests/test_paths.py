@@ -1,4 +1,4 @@
-"""og5_fmi.paths, og5_fmi.fmi.source_files and fmi.build.default_fmu: where the package
+"""og5_fmi.paths, og5_fmi.fmi.source_files and fmus.build.default_fmu: where the package
 data, the FMU sources and the built FMUs are."""
 
 import shutil

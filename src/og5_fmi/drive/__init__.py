@@ -2,8 +2,7 @@
 python-control analysis, the per-step :class:`AxisDrive` (generated straight-line Python of
 the one drive step in :mod:`og5_fmi.model.drive`) and the compiled :class:`DriveBank`
 (generated C of the same step) that the co-simulation's inner loop uses. The drive's
-``Og5Drive`` FMU is :mod:`og5_fmi.fmus.drive`, a layer up (:mod:`og5_fmi.drive.fmu` is a
-deprecated alias of it)."""
+``Og5Drive`` FMU is :mod:`og5_fmi.fmus.drive`, a layer up."""
 
 from og5_fmi.drive.axis import AxisDrive, DriveOutput, default_motors, drive_for_axis, make_drives
 from og5_fmi.drive.bank import DriveBank

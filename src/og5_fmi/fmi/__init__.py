@@ -8,8 +8,8 @@ over a model's generated C and hooks, ``fmu_src/``), :mod:`~og5_fmi.fmi.pythonfm
 (:mod:`~og5_fmi.fmi.pythonfmu_slave`, :mod:`~og5_fmi.fmi.pythonfmu_shim`,
 :mod:`~og5_fmi.fmi.pythonfmu_exit`), :mod:`~og5_fmi.fmi.instance` (:class:`FmuInstance`, a
 thin layer over fmpy's FMU2Slave) and :mod:`~og5_fmi.fmi.source_files`. The models
-themselves and the one ``build_fmus`` are :mod:`og5_fmi.fmus` (above the drive layer;
-:mod:`og5_fmi.fmi.build` is a deprecated alias of it). Names resolve on first use: a
+themselves and the one ``build_fmus`` are :mod:`og5_fmi.fmus` (above the drive layer).
+Names resolve on first use: a
 pythonfmu FMU imports ``og5_fmi.fmi.contract`` in every instance and must not pay for the
 builders.
 """
