@@ -386,6 +386,27 @@ def test_a_full_disk_for_the_run_folder_names_the_temporary_folder(og5, out, mon
     assert snapshot(out) == before
 
 
+@pytest.mark.parametrize("command", ["study", "system"])
+def test_a_full_disk_during_the_work_is_one_line_exit_1(og5, out, outside, monkeypatch,
+                                                         command):
+    """A full disk met by the work itself (e.g. an FMU unpacked into the run's temporary
+    folder), not by the output folders' own writes: one line naming that folder."""
+    before, beside = snapshot(out), snapshot(outside)
+    where = Path(tempfile.gettempdir()) / "og5_fmu_x" / "binaries" / "linux64"
+
+    def full(*a, **k):
+        raise _no_space(where / "Og5InverseDynamicsNative.so")
+
+    monkeypatch.setattr("og5_fmi.study.run_study", full)
+    rc, err = og5(command, out)
+    assert rc == 1, err
+    one_line(err)
+    assert "no space left" in err and repr(str(where)) in err and "working files" in err
+    assert "MiB free" in err
+    assert not any(w in err.lower() for w in ("delete", "remove", "damaged"))
+    assert snapshot(out) == before and snapshot(outside) == beside
+
+
 def test_a_full_disk_in_a_subprocess_is_one_line_exit_1(out, tmp_path):
     """The real command (its real study): the stage cannot be made."""
     site = tmp_path / "site"

@@ -476,6 +476,22 @@ def signed_values(argv: Sequence[str]) -> list[str]:
     return out
 
 
+def _disk_full(exc: OSError) -> int:
+    """A full disk met outside the output folders' own guards (e.g. unpacking an FMU into
+    the run's temporary folder): one line naming the folder, exit status 1; any other
+    OSError is a fault of og5 and keeps its traceback."""
+    import tempfile
+
+    from og5_fmi.files import disk_full_error, is_disk_full
+
+    if not is_disk_full(exc):
+        raise exc
+    folder = Path(exc.filename).parent if exc.filename else Path(tempfile.gettempdir())
+    error = disk_full_error(exc, folder, what="the run's working files")
+    print(f"og5: error: {one_line(error)}", file=sys.stderr)
+    return error.exit_status
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``og5`` console script.
 
@@ -504,6 +520,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`
         sys.stderr.close()
         return 0
+    except OSError as exc:  # a full disk anywhere in the work (the run's temporary folder)
+        return _disk_full(exc)
     finally:
         for sig, handler in saved.items():
             if handler is not None:

@@ -14,7 +14,8 @@ from pathlib import Path
 from og5_fmi.errors import DiskFullError
 
 __all__ = [
-    'atomic_write_bytes', 'atomic_write_text', 'disk_full_guard', 'is_disk_full'
+    'atomic_write_bytes', 'atomic_write_text', 'disk_full_error', 'disk_full_guard',
+    'is_disk_full'
 ]
 
 #: errno values meaning "no space left": a full disk and an exhausted quota.
@@ -51,17 +52,25 @@ def disk_full_guard(folder: str | os.PathLike, needed: int | None = None,
     except OSError as exc:
         if not is_disk_full(exc):
             raise
-        folder = Path(folder)
-        free = _free_bytes(folder)
-        parts = [f"no space left on the disk of {str(folder)!r} while writing {what}"]
-        if free is not None:
-            parts.append(f"{_mib(free)} free")
-        if needed is not None:
-            parts.append(f"about {_mib(needed)} needed")
-        error = DiskFullError("; ".join(parts) +
-                              " (the previous results there are kept as they were)")
-        error.errno = exc.errno
-        raise error from None
+        raise disk_full_error(exc, folder, needed, what) from None
+
+
+def disk_full_error(exc: OSError, folder: str | os.PathLike, needed: int | None = None,
+                    what: str = "the results") -> DiskFullError:
+    """The :class:`~og5_fmi.errors.DiskFullError` of the full-disk error ``exc`` met while
+    writing ``what`` into ``folder``: one line naming the folder, the space free there and,
+    when given, ``needed`` [bytes]."""
+    folder = Path(folder)
+    free = _free_bytes(folder)
+    parts = [f"no space left on the disk of {str(folder)!r} while writing {what}"]
+    if free is not None:
+        parts.append(f"{_mib(free)} free")
+    if needed is not None:
+        parts.append(f"about {_mib(needed)} needed")
+    error = DiskFullError("; ".join(parts) +
+                          " (the previous results there are kept as they were)")
+    error.errno = exc.errno
+    return error
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
