@@ -362,3 +362,53 @@ def test_fmpy_faults_of_its_own_are_one_master_error(good_ssp, monkeypatch, faul
     monkeypatch.setattr(sim, "do_step", broken)
     with pytest.raises(MasterError, match=f"^fmpy: cannot run .*{type(fault).__name__}"):
         run_master("fmpy", good_ssp, ["mechanism.F_1"])
+
+
+def _patched(good: Path, dest: Path, member: str, central: dict, local: dict | None = None,
+             data: bytes | None = None) -> Path:
+    """``good`` rewritten with ``member`` deflated, then bytes of its central-directory
+    header (offset -> little-endian int of 2 or 4 bytes) and local header patched, and its
+    compressed data replaced by ``data`` (same length) when given."""
+    import struct
+
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(dest, "w") as out:
+        for info in src.infolist():
+            kind = zipfile.ZIP_DEFLATED if info.filename == member else info.compress_type
+            out.writestr(info.filename, src.read(info), compress_type=kind)
+    raw = bytearray(dest.read_bytes())
+    with zipfile.ZipFile(dest) as z:
+        info, cd = z.getinfo(member), z.start_dir
+    while raw[cd + 46:cd + 46 + len(member)] != member.encode():  # walk the central records
+        n, m, k = struct.unpack("<HHH", raw[cd + 28:cd + 34])
+        cd += 46 + n + m + k
+    for where, header in ((cd, central), (info.header_offset, local or {})):
+        for off, value in header.items():
+            size = 2 if off in (8, 10) else 4
+            raw[where + off:where + off + size] = struct.pack("<H" if size == 2 else "<I",
+                                                              value)
+    if data is not None:
+        start = info.header_offset + 30 + len(member) + len(info.extra)
+        raw[start:start + len(data)] = data
+    dest.write_bytes(bytes(raw))
+    return dest
+
+
+@pytest.mark.parametrize("how", ["corrupt deflate", "unknown method", "zip bomb sizes"])
+def test_damaged_members_are_one_master_error_before_anything_unpacks(how, good_ssp,
+                                                                       tmp_path):
+    """A member whose deflate stream is garbage, whose compression method zipfile does not
+    know, or whose declared sizes are a zip bomb's: one MasterError, nothing unpacked."""
+    ssd = "SystemStructure.ssd"
+    bad = tmp_path / "bad.ssp"
+    if how == "corrupt deflate":
+        _patched(good_ssp, bad, ssd, {}, data=b"\xff\xfe\xfd\xfc" * 8)
+        message = "cannot be read"
+    elif how == "unknown method":
+        _patched(good_ssp, bad, ssd, {10: 99}, {8: 99})
+        message = "cannot be read"
+    else:
+        _patched(good_ssp, bad, ssd, {24: 0xF0000000})  # 4 GiB declared, a few bytes packed
+        message = "zip bomb"
+    with pytest.raises(MasterError, match=message) as info:
+        _run("fmpy", bad)
+    assert "\n" not in str(info.value)

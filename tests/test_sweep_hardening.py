@@ -142,12 +142,14 @@ def test_disk_full_while_creating_the_store(reference, tmp_path, capfd, monkeypa
 def test_disk_full_while_creating_the_lock_file(reference, tmp_path, capfd, monkeypatch):
     cfg, rows = reference
 
+    real = os.open
+
     def no_space(path, *args, **kwargs):
         if str(path).endswith(STORE_NAME + ".lock"):
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
-        return open(path, *args, **kwargs)
+        return real(path, *args, **kwargs)
 
-    monkeypatch.setattr(store_mod, "open", no_space, raising=False)
+    monkeypatch.setattr(store_mod.os, "open", no_space)
     rc = _sweep(cfg, tmp_path / "out")
     line = _one_error(capfd.readouterr().err, rc, 1)
     assert "no space left" in line and "lock file" in line

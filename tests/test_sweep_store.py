@@ -154,3 +154,25 @@ def test_store_folder_that_cannot_hold_the_lock_is_one_error(tmp_path):
     blocker.write_text("x")
     with pytest.raises(SweepError, match="cannot create the lock file"):
         run_sweep(SweepConfig(n_samples=40), blocker / STORE_NAME, workers=0, progress=False)
+
+
+@pytest.mark.parametrize("name", ["sweep.sqlite", "sweep.sqlite.lock", "sweep.sqlite-journal",
+                                  "sweep.sqlite-wal"])
+def test_a_link_at_the_store_or_beside_it_is_refused_and_nothing_outside_is_written(
+        tmp_path, capsys, name):
+    """SQLite and the lock would write through a link out of --out: refused in one line."""
+    from og5_fmi.cli import main
+
+    out, outside = tmp_path / "out", tmp_path / "outside"
+    out.mkdir()
+    outside.mkdir()
+    (out / name).symlink_to(outside / "target")
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text('[trajectory]\ncase = "traj1-phi90"\nsamples = 40\n'
+                   '[placement]\nx = [0.0]\ny = [0.0]\nz = [0.0]\n[design]\nleads_mm = [20]\n'
+                   '[run]\nworkers = 0\n')
+    rc = main(["sweep", "--config", str(cfg), "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "is a symbolic link" in err, err
+    assert list(outside.iterdir()) == []
+

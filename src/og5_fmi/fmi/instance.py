@@ -72,6 +72,9 @@ def _private_proxy():
 
     try:
         tmp = tempfile.mkdtemp(prefix="og5_log_")
+    except OSError:  # no temporary folder (full, read-only): fmpy's shared proxy then
+        return None
+    try:
         copy = os.path.join(tmp, "og5_" + os.path.basename(shared._name))
         shutil.copyfile(shared._name, copy)
         lib = ctypes.CDLL(copy)

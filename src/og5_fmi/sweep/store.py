@@ -71,14 +71,32 @@ class StoreAccessError(SweepError):
         self.exit_status = exit_status
 
 
+#: Files SQLite and the lock keep beside the store: a symbolic link at any of them would be
+#: followed for writing, out of the output folder.
+_BESIDE = (LOCK_SUFFIX, "-journal", "-wal", "-shm")
+
+
+def _refuse_links(path: Path) -> None:
+    """:class:`SweepError` if the store or a file beside it is a symbolic link (nothing
+    outside ``--out`` is ever written through one)."""
+    for p in (path, *(path.with_name(path.name + s) for s in _BESIDE)):
+        if p.is_symlink():
+            raise SweepError(f"{p} is a symbolic link (to {os.readlink(p)!r}): refused, the "
+                             "sweep writes nothing through a link; remove the link or use "
+                             "another --out")
+
+
 def _lock(path: Path):
     """An open lock file held with ``flock(LOCK_EX | LOCK_NB)``; :class:`SweepError` naming
     the folder if another process holds it or the folder cannot hold the lock file."""
     lock_path = path.with_name(path.name + LOCK_SUFFIX)
+    _refuse_links(path)
     try:
         with disk_full_guard(path.parent, what="the sweep store's lock file"):
             path.parent.mkdir(parents=True, exist_ok=True)
-            fh = open(lock_path, "a+b")  # noqa: SIM115 (held until close())
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW,
+                         0o666)
+            fh = os.fdopen(fd, "a+b")  # held until close()
     except OSError as exc:
         if isinstance(exc, DiskFullError):
             raise

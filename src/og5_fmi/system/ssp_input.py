@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import stat
 import zipfile
+import zlib
 from collections.abc import Iterable
 from pathlib import Path, PurePosixPath
 
@@ -34,6 +35,14 @@ __all__ = ["MAX_UNPACKED_BYTES", "check_ssp", "experiment"]
 #: package is ~6 MiB unpacked (seven FMUs, each with linux64 and win64 binaries); 1 GiB
 #: refuses a zip bomb long before the disk fills.
 MAX_UNPACKED_BYTES = 2**30
+#: Largest ratio of a member's unpacked to packed size: deflate reaches ~1000 at most on
+#: real data (a zip bomb's members far more); checked on the sizes the zip declares, before
+#: anything is decompressed.
+MAX_RATIO = 1000
+
+#: What a damaged member raises while it is read: a bad CRC or header, a corrupt or
+#: truncated deflate stream, a compression method zipfile does not know.
+_DAMAGE = (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError, OSError, ValueError)
 
 _NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
        "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
@@ -54,14 +63,20 @@ def _unsafe_member(info: zipfile.ZipInfo) -> str | None:
 
 
 def _check_members(z: zipfile.ZipFile, where: str, master: str) -> int:
-    """Every member safe to unpack; the unpacked size [bytes]."""
+    """Every member safe to unpack, on the sizes the zip declares (nothing decompressed):
+    the unpacked size [bytes]."""
     total = 0
     for info in z.infolist():
         why = _unsafe_member(info)
+        if why is None and info.file_size > MAX_RATIO * max(info.compress_size, 1024):
+            why = f"an unpacked size {info.file_size:,} bytes, a zip bomb's ratio"
         if why is not None:
             raise MasterError(master, f"{where}: member {info.filename[:120]!r} has {why}: "
                                       "refused before unpacking")
         total += info.file_size
+    if total > MAX_UNPACKED_BYTES:
+        raise MasterError(master, f"{where} unpacks to {total:,} bytes, more than the limit "
+                                  f"of {MAX_UNPACKED_BYTES:,}")
     return total
 
 
@@ -74,8 +89,9 @@ def _xml(z: zipfile.ZipFile, member: str, where: str, master: str):
         raise MasterError(master, f"{where}: no member {member[:120]!r}") from None
     except ET.ParseError as exc:
         raise MasterError(master, f"{where}: {member[:120]} is not XML ({exc})") from None
-    except (zipfile.BadZipFile, OSError, ValueError) as exc:  # a damaged member, bad CRC
-        raise MasterError(master, f"{where}: {member[:120]} cannot be read ({exc})") from None
+    except _DAMAGE as exc:
+        raise MasterError(master, f"{where}: {member[:120]} cannot be read (damaged: "
+                                  f"{type(exc).__name__})") from None
 
 
 def _check_fmu(z: zipfile.ZipFile, member: str, where: str, master: str) -> int:
@@ -90,6 +106,9 @@ def _check_fmu(z: zipfile.ZipFile, member: str, where: str, master: str) -> int:
     except zipfile.BadZipFile:
         raise MasterError(master, f"{where}: {member[:120]} is not an FMU (not a zip "
                                   "file)") from None
+    except _DAMAGE as exc:
+        raise MasterError(master, f"{where}: {member[:120]} cannot be read (damaged: "
+                                  f"{type(exc).__name__})") from None
     return size
 
 
@@ -143,8 +162,9 @@ def check_ssp(ssp: str | Path, master: str) -> None:
                 _check_values(z, b.get("source", ""), where, master)
     except zipfile.BadZipFile:
         raise MasterError(master, f"{where} is not an SSP package (not a zip file)") from None
-    except OSError as exc:
-        raise MasterError(master, f"{where} cannot be read ({exc.strerror or exc})") from None
+    except _DAMAGE as exc:
+        why = getattr(exc, "strerror", None) or f"damaged: {type(exc).__name__}"
+        raise MasterError(master, f"{where} cannot be read ({why})") from None
     _check_connections(ssd, where, master)
     if total > MAX_UNPACKED_BYTES:
         raise MasterError(master, f"{where} unpacks to {total:,} bytes, more than the limit "

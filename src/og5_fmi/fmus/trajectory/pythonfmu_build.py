@@ -32,11 +32,18 @@ DESCRIPTION = ("Orthoglide 5-axis test trajectories (og5-fmi): P, tool axis v an
 
 def trajectory_defaults(machine: Machine) -> dict[str, float]:
     """Default parameters of Og5Trajectory: Traj I, phi = 90 deg, smooth law."""
+    from og5_fmi.analysis.trajectory import (
+        DEFAULT_ACCEL,
+        DEFAULT_JERK,
+        PAPER_RADIUS,
+        PAPER_SPEED,
+    )
+
     dr = machine.geometry.dr
-    return {"kind": 1, "R": 0.2, "V": 1.0, "phi": math.pi / 2, "gamma": math.pi / 4,
-            "delta_start": math.pi / 6, "delta_end": 5 * math.pi / 6, "dr_x": dr[0],
-            "dr_y": dr[1], "dr_z": dr[2], "law": 1, "accel": 10.0, "jerk": 200.0,
-            "dwell_start": 0.0, "dwell_end": 0.0}
+    return {"kind": 1, "R": PAPER_RADIUS, "V": PAPER_SPEED, "phi": math.pi / 2,
+            "gamma": math.pi / 4, "delta_start": math.pi / 6, "delta_end": 5 * math.pi / 6,
+            "dr_x": dr[0], "dr_y": dr[1], "dr_z": dr[2], "law": 1, "accel": DEFAULT_ACCEL,
+            "jerk": DEFAULT_JERK, "dwell_start": 0.0, "dwell_end": 0.0}
 
 
 def build_trajectory(dest: Path | None = None, machine: Machine | None = None) -> Path:
