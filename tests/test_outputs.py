@@ -242,3 +242,19 @@ def test_a_study_removes_the_files_of_cases_it_no_longer_has(tmp_path, fmus, two
     on_disk = {p for p in out.rglob("*") if p.is_file()}
     assert on_disk == {*second, out / MANIFEST, out / "figures" / "mine.txt"}
     assert not any("b_" in p.name or p.name == "b.csv" for p in on_disk)
+
+
+def test_a_file_another_set_owns_is_never_removed_as_stale(tmp_path):
+    """og5 study and og5 system share a folder and two files: a study that no longer writes
+    the SSP leaves the system set's SSP (and its reference.csv beside it) in place."""
+    out = tmp_path / "out"
+    publish(_stage_files(out, {"report.md": "1", "og5_closed_loop.ssp": "study's"}), out,
+            ["og5_closed_loop.ssp", "report.md"])
+    publish(_stage_files(out, {"og5_closed_loop.ssp": "system's", "reference.csv": "r"}), out,
+            ["og5_closed_loop.ssp", "reference.csv"], ".og5-manifest-system.json")
+    publish(_stage_files(out, {"report.md": "2"}), out, ["report.md"])  # no SSP this time
+    assert _folder(out)["og5_closed_loop.ssp"] == "system's"
+    assert _folder(out)["reference.csv"] == "r" and _folder(out)["report.md"] == "2"
+    publish(_stage_files(out, {"reference.csv": "r2"}), out, ["reference.csv"],
+            ".og5-manifest-system.json")  # the system set itself drops its SSP
+    assert "og5_closed_loop.ssp" not in _folder(out)

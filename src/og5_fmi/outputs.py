@@ -183,6 +183,17 @@ def _manifest(folder: Path, name: str = MANIFEST) -> list[str] | None:
     return None if doc is None else doc[0]
 
 
+def _other_sets(out: Path, manifest: str) -> set[str]:
+    """The files the folder's other sets list (``og5 study`` and ``og5 system`` share a
+    folder and two of their files): a file another set owns is never removed as stale."""
+    owned: set[str] = set()
+    with contextlib.suppress(OSError):
+        for p in out.iterdir():
+            if p.name != manifest and _MANIFEST_NAME.fullmatch(p.name):
+                owned.update(_manifest(out, p.name) or [])
+    return owned
+
+
 def _tree_bytes(folder: Path | None) -> int:
     if folder is None:
         return 0
@@ -228,7 +239,7 @@ def _finish(stage: Path, out: Path, files: Sequence[str], manifest: str = MANIFE
                 _back_up(dst, old / rel)
             dst.parent.mkdir(parents=True, exist_ok=True)
             os.replace(stage / rel, dst)
-    keep = set(files)
+    keep = set(files) | _other_sets(out, manifest)
     for rel in _manifest(out, manifest) or []:
         if rel not in keep and _plain_file(out, rel):
             (old / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -273,7 +284,8 @@ def _prepare(stage: Path, out: Path, files: Sequence[str], manifest: str) -> lis
                     if "symbolic link" in why else "")
             raise Og5Error(f"cannot publish into {str(out)!r}: {why}; nothing was replaced "
                            f"({rule}move it away or choose another output folder)")
-    stale = [f for f in _manifest(out, manifest) or [] if f not in set(files)]
+    keep = set(files) | _other_sets(out, manifest)
+    stale = [f for f in _manifest(out, manifest) or [] if f not in keep]
     created: list[Path] = []
     try:
         for rel in files:
