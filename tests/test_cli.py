@@ -86,3 +86,28 @@ def _valid(action) -> str:
     if action.choices:
         return str(next(iter(action.choices)))
     return "traj1-phi90" if action.dest == "case" else "x.toml"
+
+
+def test_og5_system_refuses_a_case_without_a_trajectory_before_any_work(tmp_path, capsys,
+                                                                        monkeypatch):
+    """A CSV tool path (or an NC program, a rapid move) has no trajectory FMU: said in one
+    line before the study runs, for --case and for a study with no playable case."""
+    def no_work(*a, **k):
+        raise AssertionError("the study ran before the case was checked")
+
+    monkeypatch.setattr("og5_fmi.study.run_study", no_work)
+    path = tmp_path / "p.csv"
+    path.write_text("t,p_x,p_y,p_z,v_x,v_y,v_z\n" + "".join(
+        f"{k * 0.1},0.01,0,{0.001 * k},0,0,-1\n" for k in range(5)))
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(f'[[case]]\nname = "cam"\ncsv = "{path}"\n'
+                   '[[case]]\nname = "arc"\npaper = "traj1-phi45"\n')
+    rc = main(["system", "--config", str(cfg), "--case", "cam", "--out", str(tmp_path / "o"),
+               "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "case 'cam' is a tool path" in err, err
+    cfg.write_text(f'[[case]]\nname = "cam"\ncsv = "{path}"\n')
+    rc = main(["system", "--config", str(cfg), "--out", str(tmp_path / "o"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "no case of the study has a trajectory" in err, err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())

@@ -15,6 +15,7 @@ import pytest
 from og5_fmi.report.sweep import pareto_figure, sweep_summary, write_sweep
 from og5_fmi.sweep import (
     SweepConfig,
+    best_row,
     flat_objectives,
     front_rows,
     pareto_front,
@@ -123,3 +124,12 @@ def test_the_example_sweep_shows_a_trade_off(tmp_path):
 def test_one_point_is_no_evidence_of_a_flat_objective():
     rows = _rows()[:1]
     assert flat_objectives(rows, _cfg()) == {}
+
+
+def test_a_flat_best_objective_names_no_winner_by_rounding():
+    rows, cfg = _rows(), _cfg(best="max_utilisation")
+    noisy = min(rows, key=lambda r: r["max_utilisation"])["point"]
+    assert noisy != 0  # the rounding noise would pick another point
+    assert best_row(rows, cfg)["point"] == 0  # the first eligible point, not the noise's
+    text, found = sweep_summary(_run(rows), cfg)
+    assert found and "best by max_utilisation (flat: every feasible point within" in text

@@ -165,6 +165,15 @@ def cmd_system(args) -> int:
     names = [c.name for c in config.cases]
     if args.case is not None and args.case not in names:
         raise Og5Error(f"--case {args.case!r} is not a case of the study ({', '.join(names)})")
+    # checked before the study runs: only the paper's trajectories have a trajectory FMU
+    playable = [c.name for c in config.cases if c.paper is not None
+                or c.kind in ("traj1", "traj2")]
+    if args.case is not None and args.case not in playable:
+        raise Og5Error(f"case {args.case!r} is a tool path, an NC program or a rapid move: "
+                       "the trajectory FMU plays only the paper's trajectories (traj1, traj2)")
+    if not playable:
+        raise Og5Error("no case of the study has a trajectory (tool paths from CSV files, NC "
+                       "programs and rapid moves have no trajectory FMU)")
     result = run_study(config, progress=not args.no_progress)
     written = publish_system(result, args.out, args.case)
     if not written:

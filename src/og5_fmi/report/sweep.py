@@ -20,7 +20,13 @@ from og5_fmi.files import atomic_write_bytes, disk_full_guard
 from og5_fmi.plotting import figure_bytes, pyplot
 from og5_fmi.report.text import console_text, plot_text
 from og5_fmi.sweep.config import SweepConfig
-from og5_fmi.sweep.pareto import best_row, eligible_rows, flat_objectives, front_rows
+from og5_fmi.sweep.pareto import (
+    FLAT_RTOL,
+    best_row,
+    eligible_rows,
+    flat_objectives,
+    front_rows,
+)
 from og5_fmi.sweep.runner import SweepRun
 
 __all__ = ["UNIFORM_RTOL", "colour_limits", "eligible_label", "heatmap_figure",
@@ -321,8 +327,10 @@ def sweep_summary(run: SweepRun, cfg: SweepConfig) -> tuple[str, bool]:
         what = ("no feasible point sized (max utilisation <= 100 %, require_sized)"
                 if cfg.pareto_require_sized and n_ok else "no feasible point")
         return "\n".join(map(console_text, [*lines, what])), False
+    tie = (f" (flat: every {eligible_label(cfg)} point within {100 * FLAT_RTOL:g} % of it; "
+           "the first listed)") if cfg.best in flat else ""
     lines.append(
-        f"best by {cfg.best}: point {best['point']}: offset ({best['dx']:.4g}, "
+        f"best by {cfg.best}{tie}: point {best['point']}: offset ({best['dx']:.4g}, "
         f"{best['dy']:.4g}, {best['dz']:.4g}) m, rotation "
         f"{math.degrees(best['rotation']):.4g} deg, lead {best['lead'] * 1e3:.4g} mm, "
         f"{best['prismatic_motor']} / {best['wrist_motor']} (ratio {best['gear_ratio']:g}): "

@@ -108,6 +108,12 @@ def front_rows(rows: Sequence[Mapping], cfg: SweepConfig) -> list[dict]:
 
 
 def best_row(rows: Sequence[Mapping], cfg: SweepConfig) -> dict | None:
-    """The feasible point minimising ``cfg.best`` (ties: lowest index)."""
+    """The eligible point minimising ``cfg.best`` (ties: lowest index); when ``cfg.best``
+    is flat (:func:`flat_objectives`) every eligible point ties and the lowest index is it,
+    not whichever rounding happens to favour."""
     el = eligible_rows(rows, cfg)
-    return min(el, key=lambda r: (r[cfg.best], r["point"])) if el else None
+    if not el:
+        return None
+    if cfg.best in flat_objectives(rows, cfg):
+        return min(el, key=lambda r: r["point"])
+    return min(el, key=lambda r: (r[cfg.best], r["point"]))
