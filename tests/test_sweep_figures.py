@@ -128,6 +128,7 @@ def test_one_point_is_no_evidence_of_a_flat_objective():
 
 def test_a_flat_best_objective_names_no_winner_by_rounding():
     rows, cfg = _rows(), _cfg(best="max_utilisation")
+    rows[0]["max_utilisation"] += 1e-4  # the first point the highest, still flat (2e-6)
     noisy = min(rows, key=lambda r: r["max_utilisation"])["point"]
     assert noisy != 0  # the rounding noise would pick another point
     assert best_row(rows, cfg)["point"] == 0  # the first eligible point, not the noise's
