@@ -72,3 +72,29 @@ def test_functions_stay_small():
                 if length > MAX_FUNCTION_LINES:
                     too_long.append(f"{rel}:{node.lineno} {node.name}: {length} lines")
     assert not too_long, "\n".join(too_long)
+
+
+def test_no_private_name_is_imported_across_modules():
+    """A module's private names (``_x``) stay its own: no ``from og5_fmi.m import _x`` and
+    no ``m._x`` on an og5_fmi module imported by name, anywhere in the package."""
+    found = []
+    for path in sorted(SRC.rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        modules = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("og5_fmi"):
+                for alias in node.names:
+                    if alias.name.startswith("_") and not alias.name.startswith("__"):
+                        found.append(f"{path.relative_to(SRC.parent)}:{node.lineno} "
+                                     f"{node.module}.{alias.name}")
+                    modules.add(alias.asname or alias.name)
+            elif isinstance(node, ast.Import):
+                modules.update(a.asname for a in node.names
+                               if a.asname and a.name.startswith("og5_fmi"))
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in modules and node.attr.startswith("_")
+                    and not node.attr.startswith("__")):
+                found.append(f"{path.relative_to(SRC.parent)}:{node.lineno} "
+                             f"{node.value.id}.{node.attr}")
+    assert not found, "\n".join(found)

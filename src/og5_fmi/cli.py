@@ -496,7 +496,8 @@ def _disk_full(exc: OSError) -> int:
     if not is_disk_full(exc):
         raise exc
     folder = Path(exc.filename).parent if exc.filename else Path(tempfile.gettempdir())
-    error = disk_full_error(exc, folder, what="the run's working files")
+    error = disk_full_error(exc, folder, what="the run's working files",
+                            kept="the output folders' previous results are kept")
     print(f"og5: error: {one_line(error)}", file=sys.stderr)
     return error.exit_status
 

@@ -56,10 +56,12 @@ def disk_full_guard(folder: str | os.PathLike, needed: int | None = None,
 
 
 def disk_full_error(exc: OSError, folder: str | os.PathLike, needed: int | None = None,
-                    what: str = "the results") -> DiskFullError:
+                    what: str = "the results",
+                    kept: str = "the previous results there are kept as they were"
+                    ) -> DiskFullError:
     """The :class:`~og5_fmi.errors.DiskFullError` of the full-disk error ``exc`` met while
-    writing ``what`` into ``folder``: one line naming the folder, the space free there and,
-    when given, ``needed`` [bytes]."""
+    writing ``what`` into ``folder``: one line naming the folder, the space free there,
+    when given ``needed`` [bytes], and what is ``kept``."""
     folder = Path(folder)
     free = _free_bytes(folder)
     parts = [f"no space left on the disk of {str(folder)!r} while writing {what}"]
@@ -67,8 +69,7 @@ def disk_full_error(exc: OSError, folder: str | os.PathLike, needed: int | None 
         parts.append(f"{_mib(free)} free")
     if needed is not None:
         parts.append(f"about {_mib(needed)} needed")
-    error = DiskFullError("; ".join(parts) +
-                          " (the previous results there are kept as they were)")
+    error = DiskFullError("; ".join(parts) + f" ({kept})")
     error.errno = exc.errno
     return error
 

@@ -39,8 +39,9 @@ from og5_fmi.errors import ParameterError
 from og5_fmi.paths import package_file
 from og5_fmi.schema import check_keys, read_toml
 
-__all__ = ["COPPER_ALPHA", "DEFAULT_MODULATION", "DEFAULT_OVERLOAD_TIME", "KT_KE_TOLERANCE",
-           "POWER_TOLERANCE", "REFERENCE_TEMPERATURE", "V_PER_KRPM", "BallScrew", "Catalog",
+__all__ = ["COPPER_ALPHA", "DEFAULT_MODULATION", "DEFAULT_OVERLOAD_TIME", "GEAR_DATA_KEYS",
+           "KT_KE_TOLERANCE", "MOTOR_DATA_KEYS", "POWER_TOLERANCE", "REFERENCE_TEMPERATURE",
+           "V_PER_KRPM", "BallScrew", "Catalog",
            "Drive", "HarmonicDrive", "Motor", "catalog_from_dict", "datasheet",
            "default_catalog_file", "equip", "load_catalog", "validate_drive", "validate_motor"]
 
@@ -86,6 +87,14 @@ _GEAR_KEYS: dict[str, tuple[str, str]] = {
     "gear_momentary_peak_torque": ("N.m", "momentary_peak_torque"),
     "gear_max_input_speed": ("rad/s", "max_input_speed"),
 }
+
+
+#: Every data-sheet key of a motor entry (required, optional, envelope, electrical) ->
+#: (unit, Motor field), and of its harmonic drive -> (unit, HarmonicDrive field): what a
+#: catalogue entry holds (:mod:`og5_fmi.analysis.tolerance` draws the uncertain ones).
+MOTOR_DATA_KEYS: dict[str, tuple[str, str]] = {**_MOTOR_KEYS, **_MOTOR_OPTIONAL,
+                                               **_ENVELOPE_KEYS, **_ELECTRICAL_KEYS}
+GEAR_DATA_KEYS: dict[str, tuple[str, str]] = dict(_GEAR_KEYS)
 _SCREW_KEYS: dict[str, tuple[str, str]] = {
     "lead": ("m/rev", "lead"),
     "efficiency": ("1", "efficiency"),

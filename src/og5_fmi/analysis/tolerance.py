@@ -225,13 +225,12 @@ def _src(sources: Mapping[str, str] | None, key: str) -> str:
 
 
 def _motor_items(m: Any) -> Iterator[_Item]:
-    from og5_fmi.analysis import catalog as c  # same layer; the key tables live there
+    from og5_fmi.analysis.catalog import GEAR_DATA_KEYS, MOTOR_DATA_KEYS
 
-    keys = {**c._MOTOR_KEYS, **c._MOTOR_OPTIONAL, **c._ENVELOPE_KEYS, **c._ELECTRICAL_KEYS}
-    for key, (_, f) in keys.items():
+    for key, (_, f) in MOTOR_DATA_KEYS.items():
         yield key, (f,), getattr(m, f), _src(m.sources, key)
     if m.gear is not None:
-        for key, (_, f) in c._GEAR_KEYS.items():
+        for key, (_, f) in GEAR_DATA_KEYS.items():
             yield key, ("gear", f), getattr(m.gear, f), _src(m.sources, key)
     thermal = getattr(m, "thermal", None)  # the two-node thermal data, where the catalogue has it
     if thermal is not None and dataclasses.is_dataclass(thermal):

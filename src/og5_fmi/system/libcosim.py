@@ -80,8 +80,9 @@ def _result(proc: subprocess.CompletedProcess, request: dict, start: float, h: f
         name = signal.Signals(-proc.returncode).name
         raise MasterError("libcosim", f"the master ended by {name} running {request['ssp']} "
                                       f"(its last message: {last})")
-    if proc.returncode == _FAILED:
-        error = json.loads(Path(request["result"]).with_suffix(".json").read_text())
+    said_file = Path(request["result"]).with_suffix(".json")
+    if proc.returncode == _FAILED and said_file.is_file():
+        error = json.loads(said_file.read_text())
         raise MasterError("libcosim", error["message"], error["time"])
     if proc.returncode != 0:
         raise MasterError("libcosim", f"the master process failed (exit {proc.returncode}: "
