@@ -73,13 +73,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 {
     (void)resourceLocation;
     (void)visible;
-    Og5Instance *c = calloc(1, sizeof *c);
+    Og5Instance *c = (Og5Instance *)calloc(1, sizeof *c);
     if (!c)
         return NULL;
     if (functions)
         c->cb = *functions;
     const char *name = instanceName ? instanceName : "";
-    c->name = malloc(strlen(name) + 1);
+    c->name = (char *)malloc(strlen(name) + 1);
     if (!c->name) {
         free(c);
         return NULL;
@@ -103,7 +103,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 
 void fmi2FreeInstance(fmi2Component comp)
 {
-    Og5Instance *c = comp;
+    Og5Instance *c = (Og5Instance *)comp;
     if (!c)
         return;
     free(c->name);

@@ -116,7 +116,7 @@ fmi3Instance fmi3InstantiateCoSimulation(
     (void)instanceName, (void)resourcePath, (void)visible, (void)earlyReturnAllowed;
     (void)requiredIntermediateVariables, (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
-    Og5Instance *c = calloc(1, sizeof *c);
+    Og5Instance *c = (Og5Instance *)calloc(1, sizeof *c);
     if (!c)
         return NULL;
     c->env = instanceEnvironment;

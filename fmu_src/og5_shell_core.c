@@ -326,7 +326,7 @@ Og5Status og5_core_get_state(Og5Core *c, const char *fn, void **state)
 {
     if (og5_core_bad_call(c, fn, OG5_ANY_MODE) || !state)
         return OG5_ERROR;
-    unsigned char *s = *state ? *state : malloc(og5_core_state_size(c));
+    unsigned char *s = (unsigned char *)(*state ? *state : malloc(og5_core_state_size(c)));
     if (!s)
         return OG5_ERROR;
     memcpy(s, c->tag, c->tag_size);
@@ -366,7 +366,7 @@ Og5Status og5_core_set_state(Og5Core *c, const char *fn, const void *state)
 {
     if (og5_core_bad_call(c, fn, OG5_ANY_MODE) || !state)
         return OG5_ERROR;
-    const unsigned char *s = state;
+    const unsigned char *s = (const unsigned char *)state;
     if (strncmp((const char *)s, c->tag, c->tag_size) != 0) {
         og5_core_log(c, OG5_ERROR, "%s: state of another model", fn);
         return OG5_ERROR;

@@ -32,13 +32,22 @@ static const char *inertia_unit(const double *v)
     return v[OG5_VR_PAR0 + OG5_FP_kind] == OG5_KIND_ROTARY ? "kg.m2" : "kg";
 }
 
+/* What a parameter of rule `rule` must do (a switch: C++ has no designated initializers). */
+static const char *rule_text(int rule)
+{
+    switch (rule) {
+    case OG5_PR_positive: return "be > 0";
+    case OG5_PR_nonnegative: return "be >= 0";
+    case OG5_PR_efficiency: return "be in (0, 1]";
+    case OG5_PR_binary: return "be 0 or 1";
+    case OG5_PR_kind: return "be 1 (prismatic) or 2 (rotary)";
+    default: return "be finite";
+    }
+}
+
 /* 0 if the parameters fp are valid, else 1 with the reason in msg. */
 static int parameter_problem(const double *fp, char *msg, size_t size)
 {
-    static const char *const rule_text[] = {
-        [OG5_PR_finite] = "be finite", [OG5_PR_positive] = "be > 0",
-        [OG5_PR_nonnegative] = "be >= 0", [OG5_PR_efficiency] = "be in (0, 1]",
-        [OG5_PR_binary] = "be 0 or 1", [OG5_PR_kind] = "be 1 (prismatic) or 2 (rotary)"};
     char r[32];
     for (int pass = 0; pass < 2; ++pass) { /* finiteness of all first, then the rules */
         for (int k = 0; k < OG5_FMU_NPAR; ++k) {
@@ -59,7 +68,7 @@ static int parameter_problem(const double *fp, char *msg, size_t size)
                 const char *unit = og5_param_unit[k];
                 snprintf(msg, size, "parameter %s = %s%s%s must %s",
                          og5_var_names[OG5_VR_PAR0 + k], og5_repr(x, r), *unit ? " " : "",
-                         unit, rule_text[rule]);
+                         unit, rule_text(rule));
                 return 1;
             }
         }
