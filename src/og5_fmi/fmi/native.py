@@ -30,9 +30,11 @@ from __future__ import annotations
 
 import hashlib
 import io
+import re
 import sys
 import tempfile
 import uuid
+import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -52,11 +54,12 @@ from og5_fmi.fmi.source_files import source_file
 from og5_fmi.paths import fmu_dir
 
 __all__ = ["DEFAULT_HOOKS", "DEFAULT_HOOKS_SOURCE", "FMI3_HEADERS", "FMI3_SHELL_SOURCES",
-           "FMI_HEADERS", "LOG_CATEGORIES", "NativeSpec", "SHELL_CORE_SOURCES",
-           "SHELL_SOURCES", "Variable", "build_native_fmu", "c_array", "c_double",
-           "contract_header", "fmi_identifier", "fmpy_c_code", "fmu_sources", "guid_of",
-           "library_suffix", "model_description", "platform_binaries", "platform_tag",
-           "shell_c_files"]
+           "FMI_HEADERS", "LIBM_COMPAT_HEADER", "LOG_CATEGORIES", "NAMES_HEADER", "NativeSpec",
+           "SHELL_CORE_SOURCES", "SHELL_SOURCES", "Variable", "build_description",
+           "build_native_fmu", "c_array", "c_double", "contract_header", "fmi_header",
+           "fmi_identifier", "fmpy_c_code", "fmu_sources", "guid_of", "internal_names",
+           "library_suffix", "model_description", "names_header", "platform_binaries",
+           "platform_tag", "shell_c_files"]
 
 #: The version-independent core of both shells (``fmu_src/og5_shell_core.c``: instance data,
 #: parameter sync, evaluation, reset, FMU states, messages), part of every native FMU.
@@ -73,8 +76,15 @@ DEFAULT_HOOKS_SOURCE = "og5_default_hooks.c"
 #: The hooks ``og5_default_hooks.c`` can provide, with their switch in ``og5_contract.h``.
 DEFAULT_HOOKS = {"start": "OG5_DEFAULT_START", "step": "OG5_DEFAULT_STEP"}
 
-#: FMI 2.0 headers copied from fmpy's ``c-code`` folder.
+#: FMI 2.0 headers, the standard's (:func:`fmi_header`, from fmpy's ``c-code`` folder).
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+
+#: The header every C file of a native FMU includes first (:func:`names_header`).
+NAMES_HEADER = "og5_names.h"
+
+#: The libm symbol versions of the linux binaries (``fmu_src/og5_libm_compat.h``: glibc 2.17
+#: and older load them), included by :data:`NAMES_HEADER`.
+LIBM_COMPAT_HEADER = "og5_libm_compat.h"
 
 #: The FMI 3.0 shell over the same model hooks (``og5_model_hooks.h`` declares them).
 FMI3_SHELL_SOURCES = ("og5_fmi3_shell.c", *SHELL_CORE_SOURCES, "og5_model_hooks.h")
@@ -230,10 +240,142 @@ def fmi_identifier(spec: NativeSpec, fmi_version: int = 2) -> str:
     return spec.identifier if fmi_version == 2 else f"{spec.identifier}3"
 
 
+#: fmpy's ``fmi2Functions.h`` always exports the FMI functions and never prefixes them
+#: ("This definition has been changed to add no prefix"); these lines of the FMI 2.0.x
+#: standard header take their place, so that ``FMI2_FUNCTION_PREFIX`` works again.
+_FMI2_FMPY_NAMING = re.compile(r"/\*\s*\nExport FMI2 API functions.*?"
+                               r"#define fmi2FullName\(name\) name\n", re.S)
+_FMI2_STANDARD_NAMING = """/*
+  Export FMI2 API functions on Windows and under GCC.
+  If custom linking is desired then the FMI2_Export must be
+  defined before including this file. For instance,
+  it may be set to __declspec(dllimport).
+*/
+#if !defined(FMI2_Export)
+  #if !defined(FMI2_FUNCTION_PREFIX)
+    #if defined _WIN32 || defined __CYGWIN__
+     /* Note: both gcc & MSVC on Windows support this syntax. */
+        #define FMI2_Export __declspec(dllexport)
+    #else
+      #if __GNUC__ >= 4
+        #define FMI2_Export __attribute__ ((visibility ("default")))
+      #else
+        #define FMI2_Export
+      #endif
+    #endif
+  #else
+    #define FMI2_Export
+  #endif
+#endif
+
+/* Macros to construct the real function name
+   (prepend function name by FMI2_FUNCTION_PREFIX) */
+#if defined(FMI2_FUNCTION_PREFIX)
+  #define fmi2Paste(a,b)     a ## b
+  #define fmi2PasteB(a,b)    fmi2Paste(a,b)
+  #define fmi2FullName(name) fmi2PasteB(FMI2_FUNCTION_PREFIX, name)
+#else
+  #define fmi2FullName(name) name
+#endif
+"""
+
+
+def fmi_header(name: str) -> str:
+    """The text of one FMI header (:data:`FMI_HEADERS`, :data:`FMI3_HEADERS`) as the FMI
+    standard has it, from fmpy's ``c-code`` folder.
+
+    fmpy's FMI 3.0 headers are the standard's; its ``fmi2Functions.h`` is an importer's
+    copy whose export and name macros ignore ``FMI2_FUNCTION_PREFIX`` (two source FMUs
+    then cannot link into one program): those lines are replaced by the standard's.
+
+    Raises
+    ------
+    Og5Error
+        fmpy's ``fmi2Functions.h`` has neither its known naming lines nor the standard's.
+    """
+    text = (fmpy_c_code() / name).read_text()
+    if name != "fmi2Functions.h" or "fmi2PasteB" in text:
+        return text
+    standard, count = _FMI2_FMPY_NAMING.subn(lambda _: _FMI2_STANDARD_NAMING, text)
+    if count != 1:
+        raise Og5Error(f"{fmpy_c_code() / name}: unknown FMI2_FUNCTION_PREFIX handling; "
+                       "the native FMUs need the FMI 2.0 standard's fmi2Functions.h")
+    return standard
+
+
+#: A call or definition of an og5 function in C (``og5_core_set(``).
+_OG5_FUNCTION = re.compile(r"\b(og5_[a-z0-9_]+)\s*\(")
+
+
+def internal_names(files: Mapping[str, str]) -> list[str]:
+    """The og5 functions named in the C files and headers of ``files`` (every
+    ``og5_<lower case>(``, the FMI headers aside): the names :func:`names_header` prefixes."""
+    names: set[str] = set()
+    for name, text in files.items():
+        if name.endswith((".c", ".h")) and not name.startswith("fmi"):
+            names.update(_OG5_FUNCTION.findall(text))
+    return sorted(names)
+
+
+def names_header(identifier: str, names: Sequence[str]) -> str:
+    """``og5_names.h`` (:data:`NAMES_HEADER`) of the FMU ``identifier``: included first by
+    each of its C files, it gives every internal og5 function ``names`` the model prefix
+    ``<identifier>_``, so that two og5 FMUs' sources link into one program; makes C99's
+    ``restrict`` compile as C++; includes :data:`LIBM_COMPAT_HEADER`. Compiled with
+    ``-DOG5_NO_MODEL_PREFIX``, the functions keep their plain names (a library whose
+    functions are looked up by name, as the pythonfmu FMU's model library)."""
+    lines = [
+        "/* Generated by og5_fmi.fmi.native: do not edit. Every C file of this FMU includes",
+        " * it first.",
+        " *",
+        " * The FMU's internal functions carry the model prefix (OG5_NAME(og5_repr) is",
+        f" * {identifier}_og5_repr): with FMI2_FUNCTION_PREFIX / FMI3_FUNCTION_PREFIX for the",
+        " * FMI functions, the sources of several og5 FMUs compile into one program, as C or",
+        " * as C++ (where C99's restrict is __restrict). The libm references of the x86_64",
+        " * Linux binaries are bound to their glibc 2.2.5 versions (og5_libm_compat.h). */",
+        "#ifndef OG5_NAMES_H",
+        "#define OG5_NAMES_H",
+        "",
+        f"#define OG5_MODEL_PREFIX {identifier}_",
+        "#define OG5_PASTE_(a, b) a##b",
+        "#define OG5_PASTE(a, b) OG5_PASTE_(a, b)",
+        "#define OG5_NAME(name) OG5_PASTE(OG5_MODEL_PREFIX, name)",
+        "",
+        "#ifndef OG5_NO_MODEL_PREFIX /* defined: the plain names (a library for ctypes) */",
+        *(f"#define {n} {identifier}_{n}" for n in names),
+        "#endif",
+        "",
+        f'#include "{LIBM_COMPAT_HEADER}"',
+        "",
+        "#if defined(__cplusplus) && !defined(restrict)",
+        "#if defined(__GNUC__) || defined(_MSC_VER)",
+        "#define restrict __restrict",
+        "#else",
+        "#define restrict",
+        "#endif",
+        "#endif",
+        "",
+        "#endif",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _named(files: dict[str, str], identifier: str, contract: Sequence[str]) -> dict[str, str]:
+    """``files`` with :func:`names_header` and each C file including it first (the names
+    of ``files`` and of the model's lines of ``og5_contract.h``, ``contract``)."""
+    names = internal_names({**files, "og5_contract.h": "\n".join(contract)})
+    first = f'#include "{NAMES_HEADER}" /* first: the model prefix of the internal names */\n'
+    out = {n: first + t if n.endswith(".c") else t for n, t in files.items()}
+    out[NAMES_HEADER] = names_header(identifier, names)
+    return out
+
+
 def fmu_sources(spec: NativeSpec, replace: Mapping[str, str] | None = None,
                 fmi_version: int = 2) -> dict[str, str]:
     """All C sources of the FMU by file name: the model's (``replace`` substitutes files by
-    name), the shell of ``fmi_version`` (2 or 3), ``og5_contract.h`` and its FMI headers.
+    name), the shell of ``fmi_version`` (2 or 3), ``og5_contract.h`` and its FMI headers
+    (the standard's: :func:`fmi_header`). Every C file includes ``og5_names.h`` first
+    (:func:`names_header`: the model prefix of the internal names, C++, libm versions).
 
     The GUID (FMI 3.0: the instantiationToken) is a UUID5 of the sources and the variables,
     so the same spec gives the same sources byte for byte.
@@ -253,8 +395,9 @@ def fmu_sources(spec: NativeSpec, replace: Mapping[str, str] | None = None,
         files[DEFAULT_HOOKS_SOURCE] = source_file(DEFAULT_HOOKS_SOURCE).read_text()
     if fmi_version == 3:
         files["og5_arrays3.h"] = arrays_header(spec)
-    for name in shell:
+    for name in (*shell, LIBM_COMPAT_HEADER):
         files[name] = source_file(name).read_text()
+    files = _named(files, identifier, spec.contract)
     digest = hashlib.sha256()
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")
@@ -264,7 +407,7 @@ def fmu_sources(spec: NativeSpec, replace: Mapping[str, str] | None = None,
                           f"og5-fmi:{identifier}:{digest.hexdigest()}"))
     files["og5_contract.h"] = contract_header(spec, guid)
     for name in headers:
-        files[name] = (fmpy_c_code() / name).read_text()
+        files[name] = fmi_header(name)
     return dict(sorted(files.items()))
 
 
@@ -286,6 +429,35 @@ def model_description(spec: NativeSpec, guid: str) -> bytes:
     """The FMU's FMI 2.0 modelDescription.xml (:func:`og5_fmi.fmi.description.model_description2`
     with the log categories and the C files of the model and the FMI 2.0 shell)."""
     return model_description2(spec, guid, LOG_CATEGORIES, (*spec.compiled, *shell_c_files(2)))
+
+
+def build_description(spec: NativeSpec) -> bytes:
+    """The FMI 3.0 FMU's ``sources/buildDescription.xml`` (required of a source FMU by the
+    FMI 3.0 standard, schema ``fmi3BuildDescription.xsd``): one BuildConfiguration for the
+    modelIdentifier (:func:`fmi_identifier`), one C99 SourceFileSet with the C files to
+    compile (the model's, then the FMI 3.0 shell's), the sources folder as include
+    directory, the model's own compiler flags (:attr:`NativeSpec.extra_flags`, GCC/Clang
+    syntax) as ``compilerOptions``, and the C math library. No preprocessor definition is
+    needed: an importer that links the sources statically with other code defines
+    ``FMI3_FUNCTION_PREFIX`` itself (the internal names carry the model prefix already,
+    :func:`names_header`)."""
+    identifier = fmi_identifier(spec, 3)
+    root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
+    config = ET.SubElement(root, "BuildConfiguration", {
+        "modelIdentifier": identifier,
+        "description": f"{identifier} as a shared library or linked into an importer"})
+    attrs = {"language": "C99"}
+    if spec.extra_flags:
+        attrs["compilerOptions"] = " ".join(spec.extra_flags)
+    files = ET.SubElement(config, "SourceFileSet", attrs)
+    for name in (*spec.compiled, *shell_c_files(3)):
+        ET.SubElement(files, "SourceFile", {"name": name})
+    ET.SubElement(files, "IncludeDirectory", {"name": "."})
+    ET.SubElement(config, "Library", {
+        "name": "m", "external": "true",
+        "description": "the C math library (link with -lm where it is not part of libc)"})
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
 def library_suffix(platform_folder: str) -> str:
@@ -351,4 +523,6 @@ def build_native_fmu(spec: NativeSpec, dest: Path | None = None,
             z.writestr(name, binary)
         for name, text in sources.items():
             z.writestr(f"sources/{name}", text)
+        if fmi_version == 3:
+            z.writestr("sources/buildDescription.xml", build_description(spec))
     return atomic_write_bytes(dest / f"{identifier}.fmu", buf.getvalue())

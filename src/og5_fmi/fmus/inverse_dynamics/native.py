@@ -129,11 +129,13 @@ def build_model_library(dest: Path, machine: Machine | None = None, tr=None) -> 
 
     Exports ``og5_evaluate``, ``og5_evaluate_batch``, ``og5_checked_evaluate``,
     ``og5_input_problem``, ``og5_parameter_problem``, ``og5_model_params``, ``og5_repr``
-    and ``og5_model_hash`` (for ctypes).
+    and ``og5_model_hash`` (for ctypes: by these names, ``-DOG5_NO_MODEL_PREFIX``, see
+    :func:`og5_fmi.fmi.native.names_header`).
     """
     sources = generated_sources(machine, tr)
     return compile_shared(sources, ["og5_model.c", "og5_checks.c", "og5_repr.c",
-                                    "og5_inverse_fmu.c"], Path(dest) / model_library_name())
+                                    "og5_inverse_fmu.c"], Path(dest) / model_library_name(),
+                          ("-DOG5_NO_MODEL_PREFIX",))
 
 
 def build_native(dest: Path | None = None, machine: Machine | None = None, tr=None,
