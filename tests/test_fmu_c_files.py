@@ -1,5 +1,6 @@
 """Every hand-written C file of the FMUs and the batch engine compiles on its own,
-warning-free, against its generated headers (``gcc -fsyntax-only -Wall -Wextra -Werror``):
+warning-free, against its generated headers (``gcc -fsyntax-only -Wall -Wextra -Werror``;
+an FMU's also as C++, ``g++ -x c++``, and with ``-Wpedantic``):
 the shells, the core, the default hooks, each model folder's hooks (``og5_fmi.fmus.<model>``)
 and the batch master loop (``og5_fmi/codegen/c/og5_batch_loop.c``); and the default hooks
 are switched on by configuration, not copied into the models."""
@@ -30,22 +31,31 @@ SPECS = {
 }
 
 
-def _syntax_check(sources: dict[str, str], name: str, tmp: Path, flags=()) -> None:
+def _syntax_check(sources: dict[str, str], name: str, tmp: Path, flags=(),
+                  cc=("gcc", "-std=c99")) -> None:
     for file, text in sources.items():
         (tmp / file).write_text(text)
-    res = subprocess.run(["gcc", "-std=c99", "-fsyntax-only", "-Wall", "-Wextra", "-Werror",
+    res = subprocess.run([*cc, "-fsyntax-only", "-Wall", "-Wextra", "-Werror",
                           *flags, "-I", str(tmp), str(tmp / name)], capture_output=True,
                          text=True)
     assert res.returncode == 0, f"{name}:\n{res.stderr}"
 
 
+#: The FMU sources compile as C99 and as C++ (an importer's C++ build), pedantic too.
+LANGUAGES = {"c": ("gcc", "-std=c99", "-Wpedantic"), "c++": ("g++", "-x", "c++", "-Wpedantic")}
+
+
+@pytest.mark.parametrize("lang", sorted(LANGUAGES))
 @pytest.mark.parametrize("fmi_version", [2, 3])
 @pytest.mark.parametrize("model", sorted(SPECS))
-def test_each_c_file_of_a_native_fmu_compiles_alone(model, fmi_version, tmp_path):
+def test_each_c_file_of_a_native_fmu_compiles_alone(model, fmi_version, lang, tmp_path):
+    if shutil.which(LANGUAGES[lang][0]) is None:
+        pytest.skip(f"needs {LANGUAGES[lang][0]}")
     spec = SPECS[model]()
     sources = native.fmu_sources(spec, fmi_version=fmi_version)
     for name in (*spec.compiled, *native.shell_c_files(fmi_version)):
-        _syntax_check(sources, name, tmp_path, spec.extra_flags)
+        _syntax_check(sources, name, tmp_path, (*spec.extra_flags, "-DOG5_LIBM_COMPAT"),
+                      LANGUAGES[lang])
 
 
 def test_the_batch_loop_compiles_alone(tmp_path):

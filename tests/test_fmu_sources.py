@@ -301,3 +301,87 @@ def test_the_fmi2_header_is_the_standards():
     assert len(text.splitlines()) > len(fmpy_text.splitlines()) - 5
     for name in (*native.FMI_HEADERS[1:], *native.FMI3_HEADERS):
         assert native.fmi_header(name) == (native.fmpy_c_code() / name).read_text()
+
+
+# ------------------------------------------------------------------ buildDescription.xml
+
+
+def _without_binaries(fmu: Path, dest: Path) -> Path:
+    """A copy of ``fmu`` with its sources and no binaries (an FMI 3.0 source FMU)."""
+    with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
+        for item in zin.infolist():
+            if not item.filename.startswith("binaries/"):
+                z.writestr(item, zin.read(item))
+    return dest
+
+
+def test_every_fmi3_fmu_carries_a_valid_build_description(fmus3):
+    """fmpy validates it against fmi3BuildDescription.xsd; one configuration for the
+    modelIdentifier; its SourceFiles are every C file of sources/."""
+    for name, fmu in fmus3.items():
+        md = read_model_description(str(fmu), validate=True)
+        [config] = md.buildConfigurations
+        assert config.modelIdentifier == md.coSimulation.modelIdentifier == f"{name}3"
+        [files] = config.sourceFileSets
+        assert files.language == "C99" and files.includeDirectories == ["."]
+        with zipfile.ZipFile(fmu) as z:
+            c_files = {n[len("sources/"):] for n in z.namelist()
+                       if n.startswith("sources/") and n.endswith(".c")}
+        assert sorted(files.sourceFiles) == sorted(c_files), name
+
+
+def _plain_build(unzipped: Path, identifier: str) -> Path:
+    """The binary as a plain reading of buildDescription.xml builds it: gcc over its
+    SourceFiles with its IncludeDirectory and compilerOptions, its Library m."""
+    root = ET.parse(unzipped / "sources" / "buildDescription.xml").getroot()
+    [config] = root.iter("BuildConfiguration")
+    assert config.get("modelIdentifier") == identifier
+    cmd = ["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror"]
+    for fs in config.iter("SourceFileSet"):
+        assert fs.get("language") == "C99"
+        cmd += ["-std=c99", *(fs.get("compilerOptions") or "").split()]
+        cmd += [f"-I{unzipped / 'sources' / d.get('name')}" for d in fs.iter("IncludeDirectory")]
+        cmd += [str(unzipped / "sources" / f.get("name")) for f in fs.iter("SourceFile")]
+    cmd += [f"-l{lib.get('name')}" for lib in config.iter("Library")]
+    out = unzipped / "binaries" / "x86_64-linux" / f"{identifier}.so"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    subprocess.run([*cmd, "-o", str(out)], check=True, capture_output=True, text=True)
+    return out
+
+
+def _zip_folder(folder: Path, dest: Path) -> Path:
+    with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
+        for path in sorted(folder.rglob("*")):
+            if path.is_file():
+                z.write(path, path.relative_to(folder).as_posix())
+    return dest
+
+
+@pytest.mark.skipif(native.platform_tag() != "linux64", reason="builds x86_64-linux")
+def test_a_plain_reading_of_the_build_description_builds_each_fmi3_fmu(fmus3, tmp_path):
+    """Rebuilt from sources/ as buildDescription.xml says: the shipped binary's outputs."""
+    for name, fmu in fmus3.items():
+        unzipped = _unpack(_without_binaries(fmu, tmp_path / f"{name}.fmu"), tmp_path / name)
+        _plain_build(unzipped, f"{name}3")
+        rebuilt = _zip_folder(unzipped, tmp_path / f"{name}3.fmu")
+        plan = _plan(fmu, PAIR.get(name, {}))
+        assert _fmpy_outputs(rebuilt, plan) == _fmpy_outputs(fmu, plan), name
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None,
+                    reason="fmpy compile needs cmake (Debian: apt-get install cmake)")
+@pytest.mark.skipif(native.platform_tag() != "linux64", reason="builds x86_64-linux")
+def test_fmpy_compile_builds_each_fmi3_fmu(fmus3, tmp_path):
+    """``fmpy compile`` (cmake over buildDescription.xml, its IndexError before) builds
+    every FMI 3.0 source FMU, with the shipped binary's outputs."""
+    import sys
+
+    for name, fmu in fmus3.items():
+        source_fmu = _without_binaries(fmu, tmp_path / f"{name}3.fmu")
+        res = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(source_fmu)],
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, f"{name}: {res.stdout[-2000:]}\n{res.stderr[-2000:]}"
+        with zipfile.ZipFile(source_fmu) as z:
+            assert f"binaries/x86_64-linux/{name}3.so" in z.namelist()
+        plan = _plan(fmu, PAIR.get(name, {}))
+        assert _fmpy_outputs(source_fmu, plan) == _fmpy_outputs(fmu, plan), name

@@ -54,7 +54,8 @@ from og5_fmi.fmi.source_files import source_file
 from og5_fmi.paths import fmu_dir
 
 __all__ = ["DEFAULT_HOOKS", "DEFAULT_HOOKS_SOURCE", "FMI3_HEADERS", "FMI3_SHELL_SOURCES",
-           "FMI_HEADERS", "LIBM_COMPAT_HEADER", "LOG_CATEGORIES", "NAMES_HEADER", "NativeSpec",
+           "FMI_HEADERS", "LIBM_COMPAT_HEADER",
+           "LIBM_COMPAT_MACRO", "LOG_CATEGORIES", "NAMES_HEADER", "NativeSpec",
            "SHELL_CORE_SOURCES", "SHELL_SOURCES", "Variable", "build_description",
            "build_native_fmu", "c_array", "c_double", "contract_header", "fmi_header",
            "fmi_identifier", "fmpy_c_code", "fmu_sources", "guid_of", "internal_names",
@@ -85,6 +86,11 @@ NAMES_HEADER = "og5_names.h"
 #: The libm symbol versions of the linux binaries (``fmu_src/og5_libm_compat.h``: glibc 2.17
 #: and older load them), included by :data:`NAMES_HEADER`.
 LIBM_COMPAT_HEADER = "og5_libm_compat.h"
+
+#: The macro that switches :data:`LIBM_COMPAT_HEADER` on (x86_64 Linux glibc only): defined
+#: for the FMUs' own binaries, not in the sources, since the bound symbols need ``-lm`` at
+#: link time, which an importer may not give (fmpy's cmake build does not).
+LIBM_COMPAT_MACRO = "OG5_LIBM_COMPAT"
 
 #: The FMI 3.0 shell over the same model hooks (``og5_model_hooks.h`` declares them).
 FMI3_SHELL_SOURCES = ("og5_fmi3_shell.c", *SHELL_CORE_SOURCES, "og5_model_hooks.h")
@@ -331,8 +337,9 @@ def names_header(identifier: str, names: Sequence[str]) -> str:
         " * The FMU's internal functions carry the model prefix (OG5_NAME(og5_repr) is",
         f" * {identifier}_og5_repr): with FMI2_FUNCTION_PREFIX / FMI3_FUNCTION_PREFIX for the",
         " * FMI functions, the sources of several og5 FMUs compile into one program, as C or",
-        " * as C++ (where C99's restrict is __restrict). The libm references of the x86_64",
-        " * Linux binaries are bound to their glibc 2.2.5 versions (og5_libm_compat.h). */",
+        " * as C++ (where C99's restrict is __restrict). With -DOG5_LIBM_COMPAT (the FMU's",
+        " * own x86_64 Linux binary), libm is bound to its glibc 2.2.5 versions",
+        " * (og5_libm_compat.h). */",
         "#ifndef OG5_NAMES_H",
         "#define OG5_NAMES_H",
         "",
@@ -513,7 +520,8 @@ def build_native_fmu(spec: NativeSpec, dest: Path | None = None,
     # export the FMI functions only
     binaries = platform_binaries(identifier, sources,
                                  [*spec.compiled, *shell_c_files(fmi_version)],
-                                 ("-fvisibility=hidden", *spec.extra_flags), fmi_version)
+                                 ("-fvisibility=hidden", f"-D{LIBM_COMPAT_MACRO}",
+                                  *spec.extra_flags), fmi_version)
     xml = (model_description(spec, guid) if fmi_version == 2
            else model_description3(spec, identifier, guid, LOG_CATEGORIES))
     buf = io.BytesIO()
