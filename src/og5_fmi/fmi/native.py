@@ -15,10 +15,14 @@ dependencies. From it come:
   the sizes, followed by the model's own lines;
 * the modelDescription (:func:`model_description`, FMI 3.0 in :func:`build_native_fmu`:
   the one writer, :mod:`og5_fmi.fmi.description`);
-* the FMU (:func:`build_native_fmu`): ``sources/`` (with the FMI 2.0 headers shipped by
-  fmpy) and binaries under ``binaries/<platform>/`` (:func:`platform_binaries`): this
-  machine's, compiled with gcc (``-O2 -fPIC -shared ... -lm``), and ``win64/<id>.dll``
-  cross-compiled with mingw-w64 when it is installed.
+* the FMU (:func:`build_native_fmu`): ``sources/`` (the FMI standard's headers,
+  :func:`fmi_header`; ``og5_names.h``, :func:`names_header`, included first by every C
+  file: the model prefix of the internal names, so that several FMUs' sources link into one
+  program, as C or C++; FMI 3.0: ``buildDescription.xml``, :func:`build_description`) and
+  binaries under ``binaries/<platform>/`` (:func:`platform_binaries`): this machine's,
+  compiled with gcc (``-O2 -fPIC -shared ... -lm``, libm bound to glibc 2.2.5's versions on
+  x86_64 Linux: :data:`LIBM_COMPAT_MACRO`), and ``win64/<id>.dll`` cross-compiled with
+  mingw-w64 when it is installed.
 
 Everything is deterministic: the same spec gives the same sources byte for byte (the GUID is
 a UUID5 of them). The models, one folder each with its spec, build step and hooks:
