@@ -14,6 +14,8 @@ start load, with Og5Drive's variable names, value references and units.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import shutil
 import tempfile
 import xml.etree.ElementTree as ET
@@ -22,8 +24,11 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from og5_fmi.analysis.params import Machine
+from og5_fmi.files import atomic_write_bytes
 from og5_fmi.fmi.native import NativeSpec, build_native_fmu
+from og5_fmi.paths import library_cache
 from og5_fmi.system.ssd import SystemDefinitionError
+from og5_fmi.version import __version__
 
 __all__ = ["VARIANT_SPECS", "build_variant", "check_variant", "fmu_start_values",
            "with_start_values"]
@@ -131,9 +136,23 @@ def build_variant(base_name: str, base: str | Path, values: Mapping[str, float],
     if all(starts.get(n) == float(v) for n, v in values.items()):
         shutil.copyfile(base, dest)
         return dest
-    spec = with_start_values(VARIANT_SPECS[base_name](machine), values)
-    with tempfile.TemporaryDirectory(prefix="og5-variant-") as tmp:
-        built = build_native_fmu(spec, Path(tmp))
-        check_variant(built, base)
-        shutil.move(built, dest)
+    cached = _cached(base_name, base, values)
+    if not cached.is_file():  # built once per base FMU and values, shared between runs
+        spec = with_start_values(VARIANT_SPECS[base_name](machine), values)
+        with tempfile.TemporaryDirectory(prefix="og5-variant-") as tmp:
+            built = build_native_fmu(spec, Path(tmp))
+            check_variant(built, base)
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(cached, built.read_bytes())
+    shutil.copyfile(cached, dest)
     return dest
+
+
+def _cached(base_name: str, base: str | Path, values: Mapping[str, float]) -> Path:
+    """Where the variant of ``base`` with ``values`` is kept in the user's cache
+    (:func:`og5_fmi.paths.library_cache`): named by the hash of the base FMU's bytes, its
+    name, the values and this og5_fmi's version (the same inputs build the same FMU)."""
+    h = hashlib.sha256(Path(base).read_bytes())
+    h.update(json.dumps([base_name, sorted((k, float(v)) for k, v in values.items()),
+                         __version__]).encode())
+    return library_cache() / "variants" / f"{base_name}-{h.hexdigest()[:24]}.fmu"
