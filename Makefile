@@ -12,14 +12,15 @@ FMUS   := $(addprefix models/,$(addsuffix .fmu,Og5InverseDynamics Og5Trajectory 
 # scripts/apt-ensure), else a note; without them those tests skip, naming what is missing:
 # the native FMUs' win64 binaries (mingw-w64) and their check under Wine; ecos (from ecospy,
 # one of the SSP masters of tests/test_system.py) needs libtbb12 and unzip; valgrind checks
-# that a Python host exits cleanly after a pythonfmu FMU (tests/test_pythonfmu_exit.py).
-.PHONY: test study lint bench clean fmus win64-toolchain ecos-runtime valgrind
+# that a Python host exits cleanly after a pythonfmu FMU (tests/test_pythonfmu_exit.py);
+# cmake lets fmpy compile the FMI 3.0 source FMUs (tests/test_fmu_sources.py).
+.PHONY: test study lint bench clean fmus win64-toolchain ecos-runtime valgrind cmake
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --disable-pip-version-check --upgrade pip
 	$(PY) -m pip install -q --disable-pip-version-check -e '.[test]'
-	@$(MAKE) --no-print-directory win64-toolchain ecos-runtime valgrind
+	@$(MAKE) --no-print-directory win64-toolchain ecos-runtime valgrind cmake
 	touch $(STAMP)
 
 ecos-runtime:
@@ -39,6 +40,10 @@ valgrind:
 	@command -v valgrind >/dev/null || scripts/apt-ensure "the pythonfmu host-exit check" \
 	  "tests/test_pythonfmu_exit.py skips" valgrind
 
+cmake:
+	@command -v cmake >/dev/null || scripts/apt-ensure "fmpy compile of the FMI 3.0 sources" \
+	  "that check of tests/test_fmu_sources.py skips (the plain gcc build still runs)" cmake
+
 # The FMUs are build outputs (not committed): built into models/ when missing or older than
 # their sources. The test suite builds its own once per run (tests/conftest.py `fmus`).
 $(FMUS) &: $(STAMP) build_fmu.py $(wildcard fmu_src/*) $(wildcard src/og5_fmi/*.py src/og5_fmi/*/*.py) src/og5_fmi/data/orthoglide5.toml
@@ -46,7 +51,7 @@ $(FMUS) &: $(STAMP) build_fmu.py $(wildcard fmu_src/*) $(wildcard src/og5_fmi/*.
 
 fmus: $(FMUS)
 
-test: $(STAMP) win64-toolchain valgrind
+test: $(STAMP) win64-toolchain valgrind cmake
 	$(PY) -m ruff check src tests fmu_src benchmarks build_fmu.py
 	$(PY) -m pytest -q
 
