@@ -46,7 +46,9 @@ cmake:
 
 # The FMUs are build outputs (not committed): built into models/ when missing or older than
 # their sources. The test suite builds its own once per run (tests/conftest.py `fmus`).
-$(FMUS) &: $(STAMP) build_fmu.py $(wildcard fmu_src/*) $(wildcard src/og5_fmi/*.py src/og5_fmi/*/*.py) src/og5_fmi/data/orthoglide5.toml
+$(FMUS) &: $(STAMP) build_fmu.py $(wildcard fmu_src/*) $(wildcard src/og5_fmi/*.py src/og5_fmi/*/*.py) \
+        $(wildcard src/og5_fmi/*/*/*.py src/og5_fmi/*/*/*.c src/og5_fmi/*/*/*.h src/og5_fmi/*/c/*.c) \
+        src/og5_fmi/data/orthoglide5.toml
 	$(PY) build_fmu.py
 
 fmus: $(FMUS)
