@@ -346,8 +346,10 @@ def test_case_schema_lists_every_case_field():
     assert CASE_SCHEMA.keys() == [f.name for f in fields(CaseConfig)]
 
 
-def test_cli_study_with_config_file(tmp_path, fmus, capsys):
+def test_cli_study_with_config_file(tmp_path, fmus, capsys, monkeypatch):
     from og5_fmi.cli import main
+
+    monkeypatch.setenv("OG5_MODELS", str(fmus["Og5Drive"].parent))  # the session's FMUs
 
     cfg = tmp_path / "s.toml"
     cfg.write_text('[study]\nmonolithic = false\nselect = false\n[[case]]\nname = "c"\n'
