@@ -215,7 +215,7 @@ def test_io_error_on_a_nearly_full_disk_is_disk_full(reference, tmp_path, capfd,
 
     monkeypatch.setattr(sqlite3, "connect", shm_fails)
     for free, says in ((0, "no space left on the disk of"), (2**30, "could not be read")):
-        monkeypatch.setattr(store_mod, "_free", lambda folder, free=free: free)
+        monkeypatch.setattr(store_mod, "free_bytes", lambda folder, free=free: free)
         rc = _sweep(cfg, out)
         line = _one_error(capfd.readouterr().err, rc, 1)
         assert says in line, line

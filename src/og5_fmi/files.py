@@ -15,7 +15,7 @@ from og5_fmi.errors import DiskFullError
 
 __all__ = [
     'atomic_write_bytes', 'atomic_write_text', 'disk_full_error', 'disk_full_guard',
-    'is_disk_full'
+    'free_bytes', 'is_disk_full'
 ]
 
 #: errno values meaning "no space left": a full disk and an exhausted quota.
@@ -27,8 +27,10 @@ def is_disk_full(exc: BaseException) -> bool:
     return isinstance(exc, OSError) and exc.errno in _NO_SPACE
 
 
-def _free_bytes(folder: Path) -> int | None:
-    probe = folder
+def free_bytes(folder: str | os.PathLike) -> int | None:
+    """Bytes free on the disk holding ``folder`` (its nearest existing parent); None when
+    the file system cannot say."""
+    probe = Path(folder)
     while not probe.exists() and probe != probe.parent:
         probe = probe.parent
     try:
@@ -63,7 +65,7 @@ def disk_full_error(exc: OSError, folder: str | os.PathLike, needed: int | None 
     writing ``what`` into ``folder``: one line naming the folder, the space free there,
     when given ``needed`` [bytes], and what is ``kept``."""
     folder = Path(folder)
-    free = _free_bytes(folder)
+    free = free_bytes(folder)
     parts = [f"no space left on the disk of {str(folder)!r} while writing {what}"]
     if free is not None:
         parts.append(f"{_mib(free)} free")

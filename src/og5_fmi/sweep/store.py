@@ -30,7 +30,6 @@ import fcntl
 import hashlib
 import json
 import os
-import shutil
 import sqlite3
 import time
 from collections.abc import Iterable, Iterator
@@ -38,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from og5_fmi.errors import DiskFullError, Og5Error
-from og5_fmi.files import disk_full_guard, is_disk_full
+from og5_fmi.files import disk_full_error, disk_full_guard, free_bytes, is_disk_full
 from og5_fmi.schema import check_file
 from og5_fmi.sweep.columns import INT_COLUMNS, TEXT_COLUMNS, sweep_columns
 from og5_fmi.sweep.config import SweepConfig, SweepError, config_differences
@@ -115,13 +114,6 @@ def _lock(path: Path):
     return fh
 
 
-def _free(folder: Path) -> int | None:
-    try:
-        return shutil.disk_usage(folder).free
-    except OSError:
-        return None
-
-
 def store_error(path: Path, exc: sqlite3.Error, needed: int | None = None) -> Og5Error:
     """The one-line error for SQLite's ``exc`` on the store ``path``: damage only when the
     file is damaged, never for a full disk, a permission or an I/O error.
@@ -138,13 +130,10 @@ def store_error(path: Path, exc: sqlite3.Error, needed: int | None = None) -> Og
     """
     code = getattr(exc, "sqlite_errorcode", None)
     code = None if code is None else code & 0xFF
-    free = _free(path.parent) if code in (_IOERR, _CANTOPEN) else None
+    free = free_bytes(path.parent) if code in (_IOERR, _CANTOPEN) else None
     if code == _FULL or is_disk_full(exc) or (free is not None and free < NEARLY_FULL):
-        try:
-            with disk_full_guard(path.parent, needed, what=f"the sweep store {path.name}"):
-                raise OSError(errno.ENOSPC, str(exc))
-        except DiskFullError as full:
-            return full
+        return disk_full_error(OSError(errno.ENOSPC, str(exc)), path.parent, needed,
+                               what=f"the sweep store {path.name}")
     if code in (_PERM, _READONLY, _AUTH, _CANTOPEN):
         return StoreAccessError(
             f"cannot write the sweep store {path} ({exc}): the file or its folder is "
