@@ -46,3 +46,31 @@ def fmu(request, fmus, fmus3):
     """The test module's FMU (its ``NAME``) as FMI 2.0 and as FMI 3.0: the bad-input, state
     and lifecycle tests run over both."""
     return (fmus3 if request.param == 3 else fmus)[request.module.NAME]
+
+
+#: The study report's figure functions, replaced by :func:`stand_in_figures`.
+REPORT_FIGURES = ("kinematics_figure", "dynamics_figure", "torque_speed_figure",
+                  "utilisation_figure", "four_quadrant_figure", "thermal_figure",
+                  "tornado_figure", "_thermal")
+
+
+@pytest.fixture
+def stand_in_figures(monkeypatch):
+    """``write_study`` with stand-in figures: no drawing, each figure file a few unique bytes
+    through the real atomic write (for tests about which files go where, not how they look)."""
+    import itertools
+    from pathlib import Path
+
+    from og5_fmi.cosim.result import CosimResult
+    from og5_fmi.files import atomic_write_bytes
+
+    count = itertools.count()
+
+    def save(fig, path, dpi=100):
+        return atomic_write_bytes(path, f"figure {Path(path).name} {next(count)}".encode())
+
+    for name in REPORT_FIGURES:
+        monkeypatch.setattr(f"og5_fmi.report.study.{name}", lambda *a, **k: None)
+    monkeypatch.setattr("og5_fmi.report.study.save_figure", save)
+    monkeypatch.setattr(CosimResult, "plot", lambda self, path=None, title="": save(0, path))
+

@@ -225,23 +225,11 @@ def two_studies(fmus):
 
 @pytest.mark.parametrize("legacy", [False, True], ids=["manifest", "pre-manifest"])
 def test_a_study_removes_the_files_of_cases_it_no_longer_has(tmp_path, fmus, two_studies,
-                                                             legacy, monkeypatch):
+                                                             legacy, stand_in_figures):
     """Cases a and b, then a only: b's series and figures go (also when the first run's
     folder predates manifests: its summary.json names its files); other files stay. The
     figures are stand-ins (their drawing is not the point: which files stay is)."""
-    from og5_fmi.cosim.result import CosimResult
-    from og5_fmi.files import atomic_write_bytes
     from og5_fmi.report import write_study
-
-    def save(fig, path, dpi=100):
-        return atomic_write_bytes(path, f"figure {Path(path).name}".encode())
-
-    for name in ("kinematics_figure", "dynamics_figure", "torque_speed_figure",
-                 "utilisation_figure", "four_quadrant_figure", "thermal_figure",
-                 "tornado_figure", "_thermal"):
-        monkeypatch.setattr(f"og5_fmi.report.study.{name}", lambda *a, **k: None)
-    monkeypatch.setattr("og5_fmi.report.study.save_figure", save)
-    monkeypatch.setattr(CosimResult, "plot", lambda self, path=None, title="": save(0, path))
 
     ssp = {f"{n}.fmu": fmus[n]
            for n in ("Og5TrajectoryNative", "Og5InverseDynamicsJoint", "Og5Drive")}

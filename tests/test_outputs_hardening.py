@@ -23,7 +23,6 @@ tested here), written through the same atomic writes as the real ones.
 import contextlib
 import errno
 import hashlib
-import itertools
 import json
 import os
 import shutil
@@ -42,9 +41,6 @@ from og5_fmi.outputs import MANIFEST, publish, recover, staged
 SRC = Path(__file__).resolve().parents[1] / "src"
 SYSTEM_MANIFEST = ".og5-manifest-system.json"
 CONFIG = '[[case]]\nname = "a"\npaper = "traj1-phi45"\nradius = 0.1\n'
-_FIGURES = ("kinematics_figure", "dynamics_figure", "torque_speed_figure",
-            "utilisation_figure", "four_quadrant_figure", "thermal_figure", "tornado_figure",
-            "_thermal")
 
 
 @pytest.fixture(scope="module")
@@ -63,21 +59,9 @@ def studies(fmus):
 
 
 @pytest.fixture
-def og5(studies, fmus, tmp_path, monkeypatch, capsys):
+def og5(studies, fmus, tmp_path, monkeypatch, capsys, stand_in_figures):
     """``og5(command, out, which)``: ``og5 study|system --out out`` in this process with the
     study ``which`` (``old``/``new``); returns (exit status, stderr)."""
-    from og5_fmi.cosim.result import CosimResult
-    from og5_fmi.files import atomic_write_bytes
-
-    count = itertools.count()
-
-    def save(fig, path, dpi=100):  # a stand-in figure: unique bytes, the real atomic write
-        return atomic_write_bytes(path, f"figure {Path(path).name} {next(count)}".encode())
-
-    for name in _FIGURES:
-        monkeypatch.setattr(f"og5_fmi.report.study.{name}", lambda *a, **k: None)
-    monkeypatch.setattr("og5_fmi.report.study.save_figure", save)
-    monkeypatch.setattr(CosimResult, "plot", lambda self, path=None, title="": save(0, path))
     monkeypatch.setenv("OG5_MODELS", str(fmus["Og5Drive"].parent))
     config = tmp_path / "study.toml"
     config.write_text(CONFIG)
