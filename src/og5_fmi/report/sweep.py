@@ -22,6 +22,7 @@ from og5_fmi.report.text import console_text, plot_text
 from og5_fmi.sweep.config import SweepConfig
 from og5_fmi.sweep.pareto import (
     FLAT_RTOL,
+    agree_within,
     best_row,
     eligible_rows,
     flat_objectives,
@@ -124,7 +125,7 @@ def colour_limits(values) -> tuple[float, float, bool]:
         return 0.0, 1.0, False
     lo, hi = float(vals.min()), float(vals.max())
     scale = max(abs(lo), abs(hi))
-    if hi - lo <= max(UNIFORM_RTOL * scale, 1e-12):
+    if agree_within(vals, UNIFORM_RTOL):
         pad = 0.01 * scale if scale > 0 else 1.0
         mid = 0.5 * (lo + hi)
         return mid - pad, mid + pad, True

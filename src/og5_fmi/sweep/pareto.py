@@ -8,8 +8,8 @@ import numpy as np
 
 from og5_fmi.sweep.config import SweepConfig, SweepError
 
-__all__ = ["FLAT_RTOL", "best_row", "eligible_rows", "flat_objectives", "front_rows",
-           "pareto_front", "pareto_ranks"]
+__all__ = ["FLAT_RTOL", "agree_within", "best_row", "eligible_rows", "flat_objectives",
+           "front_rows", "pareto_front", "pareto_ranks"]
 
 #: An objective whose spread over the eligible points is below this fraction of its
 #: magnitude (or 1e-12 absolute) is flat: no point beats another by more than 1e-4 of the
@@ -78,6 +78,13 @@ def eligible_rows(rows: Sequence[Mapping], cfg: SweepConfig) -> list[dict]:
     return out
 
 
+def agree_within(values: np.ndarray, rtol: float) -> bool:
+    """True when ``values`` (finite, at least one) spread by at most ``rtol`` of their
+    largest magnitude, or 1e-12 absolute."""
+    lo, hi = float(np.min(values)), float(np.max(values))
+    return hi - lo <= max(rtol * max(abs(lo), abs(hi)), 1e-12)
+
+
 def flat_objectives(rows: Sequence[Mapping], cfg: SweepConfig) -> dict[str, float]:
     """The Pareto and best objectives that are flat over the eligible points
     (:data:`FLAT_RTOL`), each with its median value; empty with fewer than two eligible
@@ -86,10 +93,8 @@ def flat_objectives(rows: Sequence[Mapping], cfg: SweepConfig) -> dict[str, floa
     out = {}
     for obj in dict.fromkeys((*cfg.pareto, cfg.best)):
         vals = np.asarray([r[obj] for r in el if r[obj] is not None], dtype=float)
-        if vals.size >= 2:
-            lo, hi = float(vals.min()), float(vals.max())
-            if hi - lo <= max(FLAT_RTOL * max(abs(lo), abs(hi)), 1e-12):
-                out[obj] = float(np.median(vals))
+        if vals.size >= 2 and agree_within(vals, FLAT_RTOL):
+            out[obj] = float(np.median(vals))
     return out
 
 
