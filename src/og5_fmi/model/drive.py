@@ -28,9 +28,10 @@ from og5_fmi.model.electrical import current_interval, voltage_demand
 
 __all__ = [
     "STEP_CONSTANTS", "STEP_INPUTS", "STEP_OUTPUTS", "STEP_RESULTS", "STEP_STATE", "ControlLaw",
-    "DriveSample", "StepConstants", "StepOutput", "control_law", "current_lag", "discrete_plant",
-    "drive_sample", "drive_step", "efficiency_factor", "effort_sign", "rest_state", "signals",
-    "total_inertia", "winding_voltage",
+    "TORQUE_OUTPUTS", "DriveSample", "StepConstants", "StepOutput", "TorqueStep", "control_law",
+    "current_lag", "discrete_plant", "drive_sample", "drive_step", "efficiency_factor",
+    "effort_sign", "lag_ramp", "rest_state", "signals", "torque_step", "total_inertia",
+    "winding_voltage",
 ]
 
 #: Constants of one drive's step, in this order everywhere (the fields of
@@ -61,6 +62,11 @@ STEP_OUTPUTS: tuple[str, ...] = (
 )
 #: The flat result of the generated step (:mod:`og5_fmi.codegen.drive`): new state, outputs.
 STEP_RESULTS: tuple[str, ...] = STEP_STATE + STEP_OUTPUTS
+#: Outputs of a torque-mode step (:func:`torque_step`, the fields of :class:`TorqueStep`).
+TORQUE_OUTPUTS: tuple[str, ...] = (
+    "tq", "integ", "u_prev", "kappa", "effort", "effort_rate", "inertia", "damping", "u",
+    "sat_torque", "sat_voltage", "sat_speed", "backdriving",
+)
 
 StepConstants = namedtuple("StepConstants", STEP_CONSTANTS)
 StepConstants.__doc__ = "The constants of :func:`drive_step` (:data:`STEP_CONSTANTS`)."
@@ -335,3 +341,76 @@ def drive_step(c: Any, state: tuple, q_ref: Any, dq_ref: Any, ddq_ref: Any, f: A
     out = StepOutput(q, dq, ddq, current, voltage, u, c.m_load * ddq + f, s.sat_torque,
                      s.sat_voltage, s.sat_speed, s.backdriving)
     return (th1, w1, tq1, s.integrator, s.u_prev), out
+
+
+class TorqueStep(NamedTuple):
+    """Result of :func:`torque_step`: what a drive hands to a plant that integrates its
+    mechanics over the step, and its own state at the step's end.
+
+    ``tq`` the motor torque at the end of the step [N.m]; ``integ`` and ``u_prev`` the
+    controller's integrator and delayed command for the next sample [N.m]; ``u`` the
+    command applied over the step [N.m]; ``kappa`` the efficiency factor held [1];
+    ``effort`` [N | N.m] and ``effort_rate`` [N/s | N.m/s] the joint-side drive effort
+    ``(N / kappa) T(s)`` as the ramp ``effort + effort_rate s`` with its mean and first
+    moment over the step; ``inertia`` ``N^2 J_mt / kappa`` [kg | kg.m2] and ``damping``
+    ``N^2 b / kappa`` [N.s/m | N.m.s/rad], the rotor and viscous loss reflected to the
+    joint; flags (1.0 / 0.0) as :class:`DriveSample`'s.
+    """
+
+    tq: Any
+    integ: Any
+    u_prev: Any
+    kappa: Any
+    effort: Any
+    effort_rate: Any
+    inertia: Any
+    damping: Any
+    u: Any
+    sat_torque: Any
+    sat_voltage: Any
+    sat_speed: Any
+    backdriving: Any
+
+
+def lag_ramp(c: Any) -> tuple[Any, Any]:
+    """``(c_a, c_b)``: the line ``u + d (c_a + c_b s)`` with the mean and first moment over
+    ``[0, dt]`` of the lagged torque ``T(s) = u + d exp(-s / tau_i)`` (``d = T_k - u``).
+
+    From ``int T = u h + d phi_a`` and ``int s T = u h^2 / 2 + d tau_i (phi_a - h e_a)``
+    (h = dt): ``c_b = 12 (tau_i (phi_a - h e_a) - h phi_a / 2) / h^3`` [1/s] and
+    ``c_a = phi_a / h - c_b h / 2`` [1]. A double integrator driven by the line ends the
+    step with the rate and position the exponential gives (both are linear in the two
+    moments); ``tau_i -> 0`` gives ``(0, 0)``, ``tau_i >> dt`` the tangent ``(1, -1/tau_i)``.
+    ``c`` has the fields ``dt``, ``tau_i``, ``e_a``, ``phi_a`` of :class:`StepConstants`.
+    """
+    h = c.dt
+    cb = 12.0 * (c.tau_i * (c.phi_a - h * c.e_a) - 0.5 * h * c.phi_a) / (h * h * h)
+    return c.phi_a / h - 0.5 * cb * h, cb
+
+
+def torque_step(c: Any, state: tuple, q_ref: Any, dq_ref: Any, ddq_ref: Any, f: Any,
+                ops: SimpleNamespace) -> TorqueStep:
+    """One step dt of a drive whose mechanics a plant integrates (torque mode).
+
+    The same sample as :func:`drive_step` (:func:`drive_sample`: controller, limits,
+    delay, efficiency factor, the end-of-step voltage clip), then only the current loop in
+    closed form, ``T(dt) = e_a T_k + (1 - e_a) u``. The motor's motion is not stepped here:
+    with a rigid transmission (theta = N q) the rotor is part of the plant, which carries
+    ``inertia`` and ``damping`` on the joint and is driven by the joint-side effort
+    ``(N / kappa) T(s)`` (the drive equation ``J_mt N ddq + b N dq + kappa F / N = T``
+    solved for the effort F it puts on the mechanism), given as the ramp of
+    :func:`lag_ramp`. The caller sets the state's ``theta``, ``omega`` to ``N q``, ``N dq``
+    of the plant before the call.
+
+    Parameters are those of :func:`drive_sample` (``f``: the mechanism's effort minus the
+    lumped ``m_load ddq``, as the monolithic reference passes it).
+    """
+    tq = state[2]
+    s = drive_sample(c, state, q_ref, dq_ref, ddq_ref, f, ops)
+    d = tq - s.u
+    ca, cb = lag_ramp(c)
+    g = c.n / s.kappa
+    tq1 = c.e_a * tq + (1.0 - c.e_a) * s.u
+    return TorqueStep(tq1, s.integrator, s.u_prev, s.kappa, g * (s.u + d * ca), g * (d * cb),
+                      c.n * c.n * c.j_mt / s.kappa, c.n * c.n * c.b / s.kappa, s.u,
+                      s.sat_torque, s.sat_voltage, s.sat_speed, s.backdriving)
