@@ -75,8 +75,10 @@ def random_rows(name, seed, geometry, n=300):
         state = start_state(machine)
         hold = bias_efforts([state[:5]], [state[5:]], machine)[0]
         scale = np.array([5.0, 5.0, 5.0, 0.02, 0.02])
+        drives = np.array([5.0, 5.0, 5.0, 0.5, 0.5, 50.0, 50.0, 50.0, 0.5, 0.5])  # J, B
         return np.hstack([hold + rng.uniform(-1, 1, (n, 5)) * scale,
-                          rng.uniform(-5, 5, (n, 3)), rng.uniform(-1, 1, (n, 5)) * scale * 20])
+                          rng.uniform(-5, 5, (n, 3)), rng.uniform(-1, 1, (n, 5)) * scale * 20,
+                          rng.uniform(0, 1, (n, 10)) * drives])
     if name == "Og5Drive":  # around the drive's start pose, with a varying load
         t = np.arange(n) * 1e-3
         w, amp = 2 * math.pi / rng.uniform(0.1, 0.4), rng.uniform(0.01, 0.05)

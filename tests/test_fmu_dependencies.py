@@ -206,7 +206,10 @@ def points(fmu, start, inputs, params, machine, rng):
                      *rng.uniform(-1.0, 1.0, 5)]
             values.update(zip([f"{pre}{j}_start" for pre in ("", "d") for j in JOINTS], state,
                               strict=True))
-            values.update({n: start[n] + rng.uniform(-20.0, 20.0) for n in inputs})
+            values.update({n: start[n] + rng.uniform(-20.0, 20.0) for n in inputs
+                           if not n.startswith("drive_")})
+            values.update({n: rng.uniform(0.1, 1.0) * (10.0 if "_rho_" in n else 1.0)
+                           for n in inputs if n.startswith("drive_")})  # J, B >= 0
             values["sub_steps"] = int(rng.integers(1, 4))
             out.append(Point(values))
         elif fmu == "Og5TrajectoryNative":

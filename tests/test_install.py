@@ -133,7 +133,7 @@ def test_wheel_carries_the_data_files_and_fmu_sources(installed):
               "og5_fmi/fmus/joint/og5_joint_fmu.c", "og5_fmi/fmus/drive/og5_drive_fmu.c",
               "og5_fmi/fmus/plant/og5_plant_fmu.c",
               "og5_fmi/fmus/trajectory/og5_trajectory_fmu.c",
-              "og5_fmi/codegen/c/og5_batch_loop.c"):
+              "og5_fmi/codegen/c/og5_batch_loop.c", "og5_fmi/codegen/c/og5_plant_core.c"):
         assert f in names, f
     assert not [n for n in names if n.startswith(("models/", "fmu_src/", "tests/"))]
 

@@ -29,6 +29,7 @@ from og5_fmi.errors import Og5Error
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
 from og5_fmi.fmus.plant.inputs import effort_holds, effort_ramps
 from og5_fmi.fmus.plant.native import (
+    DRIVE_INPUTS,
     EFFORT_RATES,
     PLANT_INPUTS,
     PLANT_OUTPUTS,
@@ -42,6 +43,8 @@ OUTS = [n for n, _, _ in PLANT_OUTPUTS]
 STARTS = [n for n, _, _ in START_PARAMETERS]
 RATES = [n for n, _, _ in EFFORT_RATES]
 DDQ = ["dd" + j for j in JOINTS]
+INERTIAS = [n for n, _, _ in DRIVE_INPUTS[:5]]
+DAMPINGS = [n for n, _, _ in DRIVE_INPUTS[5:]]
 #: States inside the workspace (q [m, m, m, rad, rad], dq), efforts and tool forces.
 STATES = [
     ([0.70, 0.72, 0.68, 0.3, -0.2], [0.3, -0.2, 0.4, 2.0, -2.0], [10.0, -20.0, 50.0, 1.0, -0.5],
@@ -91,6 +94,43 @@ def test_mass_matrix_bias_and_accelerations_are_the_library_ones(fmus, machine):
             assert _rel([y["ddp_x"], y["ddp_y"], y["ddp_z"]], task.ddp[0]) < 1e-12
             assert _rel([y["v_x"], y["v_y"], y["v_z"]], task.v[0]) < 1e-12
     assert rows[1]["rho_1"] != q[0]  # it moved
+
+
+def _drives(J, B):
+    return {**dict(zip(INERTIAS, map(float, J), strict=True)),
+            **dict(zip(DAMPINGS, map(float, B), strict=True))}
+
+
+def test_drive_inputs_enter_the_mass_matrix_and_damp_the_joints(fmu, machine):
+    """With drive inertias J and dampings B (random, screw-like on rho_i, up to 20x M_44 on
+    the wrist) ddq solves (M + diag(J)) ddq = Q - h - diag(B) dq to 1e-12 (numpy), at the
+    start state and at the end of a ramped step; M_ij, h_i and E_kin stay the mechanism's."""
+    rng = np.random.default_rng(23)
+    cases = [(*STATES[k % 2], rng.uniform(0.5, 10.0, 5) * [1, 1, 1, 0.13, 0.13],
+              rng.uniform(0.0, 100.0, 5) * [1, 1, 1, 0.01, 0.01]) for k in range(4)]
+    dQ = np.array([300.0, -200.0, 100.0, 5.0, -3.0])  # N/s, N.m/s: the efforts ramp
+    with FmuInstance(fmu) as inst:
+        for q, dq, Q, ft, J, B in cases:
+            rates = dict(zip(RATES, dQ, strict=True))
+            inst.reset({**_start(q, dq, Q, ft), **_drives(J, B), **rates})
+            rows = [(inst.get(OUTS), np.array(Q))]
+            inst.do_step(2e-3)
+            rows.append((inst.get(OUTS), Q + dQ * 2e-3))
+            for y, Qt in rows:
+                qs = np.array([[y[j] for j in JOINTS]])
+                dqs = np.array([[y["d" + j] for j in JOINTS]])
+                M = mass_matrix(qs, machine)[0]
+                h = bias_efforts(qs, dqs, machine, np.array([ft]))[0]
+                ddq = np.linalg.solve(M + np.diag(J), Qt - h - B * dqs[0])
+                assert _rel([y[n] for n in DDQ], ddq) < 1e-12
+                assert _rel([y[n] for n in DDQ], forward_dynamics(qs, dqs, [Qt], machine,
+                                                                  [ft])[0]) > 1e-3
+                assert _rel([y[n] for n in MASS_MATRIX], [M[i, j] for i, j in MASS_INDEX]) \
+                    < 1e-12
+                assert _rel([y[n] for n in BIAS_EFFORTS], h) < 1e-12
+                task = task_from_joints(qs, dqs, np.zeros((1, 5)), machine)
+                assert y["E_kin"] == pytest.approx(
+                    inverse_dynamics(task, machine).E_kin[0], rel=1e-12)
 
 
 def _run(path, start, Q, dQ, h):
@@ -147,6 +187,25 @@ def test_round_trip_error_against_the_step_size(round_trip):
     assert 0.8 < np.log2(e1[2e-3] / e1[1e-3]) < 1.2 and e1[1e-3] > 1e-3  # 1.7e-3 rad
     ramp = {h: np.abs(r - ref).max() for h, (ref, r, *_) in round_trip.items()}
     assert ramp[2e-3] < e[2e-3] / 100 and ramp[1e-3] < 1e-8
+
+
+def test_round_trip_with_drive_inputs_reproduces_the_trajectory(fmus, machine):
+    """Drive inertias and dampings in the plant, efforts Q + J ddq + B dq from the inverse
+    dynamics (effort_ramps with the same J, B): the plant follows traj1-phi90 to 1e-9 of the
+    stroke over 0.4 s at 1 ms (2e-11 measured); the mechanism's efforts alone leave it far
+    off."""
+    traj = case_trajectory("traj1-phi90", law="smooth", centre=tuple(machine.geometry.dr))
+    h, n = 1e-3, 400
+    ref = joint_motion(traj.sample(t=np.arange(n + 1) * h), machine.geometry)
+    J, B = [5.0, 8.0, 2.0, 1.3, 0.9], [40.0, 60.0, 20.0, 0.8, 0.5]
+    start = {**_start(ref.q[0], ref.dq[0]), **_drives(J, B)}
+    Q, dQ = effort_ramps(traj, machine, h, inertia=J, damping=B)
+    scale = np.array([machine.geometry.L * 2] * 3 + [2 * 75 * np.pi / 180] * 2)
+    err = np.abs(_run(fmus[NAME], start, Q[:n], dQ[:n], h) - ref.q).max(axis=0) / scale
+    assert err.max() < 1e-9, err
+    Q0, dQ0 = effort_ramps(traj, machine, h)  # the mechanism's efforts only
+    off = np.abs(_run(fmus[NAME], start, Q0[:n], dQ0[:n], h) - ref.q).max(axis=0) / scale
+    assert off.max() > 1e-3, off
 
 
 def _energy_run(path, start, sub_steps, h, n):
@@ -242,6 +301,10 @@ def test_leaving_the_workspace_or_a_singular_mass_fails_the_step_naming_joint_an
     (NO_WRIST, "mass matrix singular in the start state: its Cholesky pivot of joint theta_1 "
      "is 0 kg.m2 (M_44 = 0 kg.m2)"),
     ({"F_2": float("inf")}, "input F_2 = inf is not finite"),
+    ({"drive_inertia_theta_1": -1.0}, "input drive_inertia_theta_1 = -1.0 kg.m2 is negative: "
+     "the drive train reflected to the joint has inertia >= 0"),
+    ({"drive_damping_rho_2": -0.5}, "input drive_damping_rho_2 = -0.5 N.s/m is negative: "
+     "the drive train reflected to the joint has damping >= 0"),
 ])
 def test_a_bad_start_fails_initialization_naming_the_joint(fmu, start, words):
     with pytest.raises(FmuCallError) as err:
@@ -295,12 +358,16 @@ def test_effort_inputs_refuse_a_bad_step(machine):
     for fn in (effort_ramps, effort_holds):
         with pytest.raises(Og5Error, match=r"the step dt must be > 0 and finite, got 0\.0 s"):
             fn(traj, machine, 0.0)
+        with pytest.raises(Og5Error, match=r"damping must be 5 finite values >= 0 \(joint "
+                           r"order\), got \[1\.0, -1\.0\]"):
+            fn(traj, machine, damping=[1.0, -1.0])
 
 
 def test_fmu_state_restores_the_motion_and_reset_the_start(fmu):
     """A saved (and serialized) FMU state continues the motion bit for bit; reset goes back
     to the start state; a step from another time than the state's is refused."""
-    rows = [[5.0, -3.0, 20.0, 0.05, -0.02, 1.0, 2.0, 3.0, 10.0, 0.0, -5.0, 0.1, 0.0]] * 6
+    rows = [[5.0, -3.0, 20.0, 0.05, -0.02, 1.0, 2.0, 3.0, 10.0, 0.0, -5.0, 0.1, 0.0,
+             2.0, 3.0, 1.0, 0.01, 0.02, 5.0, 5.0, 5.0, 0.1, 0.1]] * 6  # + drive inputs
     with FmuInstance(fmu) as inst:
         ins, outs = inst.refs([n for n, _, _ in PLANT_INPUTS]), inst.refs(OUTS)
         fresh = inst.get_real(outs)

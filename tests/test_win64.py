@@ -225,14 +225,28 @@ def md_layout(path):
     return ins, np.array(starts), min(outs), max(outs) - min(outs) + 1
 
 
-def random_rows(starts, rng, n=60):
+def nonnegative_inputs(path):
+    """Mask of the Real inputs (:func:`md_layout` order) that take no negative value: the
+    drive inputs ``drive_inertia_<joint>``, ``drive_damping_<joint>`` of Og5Plant (a
+    negative one fails the step, which leaves a stateful FMU's state behind)."""
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    return np.array([sv.get("name").startswith("drive_") for sv in root.iter("ScalarVariable")
+                     if sv.find("Real") is not None and sv.get("causality") == "input"],
+                    dtype=bool)
+
+
+def random_rows(starts, rng, n=60, nonnegative=None):
     """The start values (a valid operating point), then rows with one to three inputs moved
-    at random (some invalid), and one NaN input (an error and a log line)."""
+    at random (some invalid; those of the mask ``nonnegative`` kept >= 0), and one NaN input
+    (an error and a log line)."""
     rows = [starts.copy()]
     for _ in range(n):
         row = starts.copy()
         idx = rng.choice(len(row), size=rng.integers(1, 4), replace=False)
         row[idx] += rng.normal(size=len(idx)) * (0.05 * np.abs(row[idx]) + 0.02)
+        if nonnegative is not None:
+            row[nonnegative] = np.abs(row[nonnegative])
         rows.append(row)
     bad = starts.copy()
     bad[rng.integers(len(bad))] = np.nan
@@ -249,7 +263,7 @@ def test_every_win64_binary_equals_linux64_on_random_inputs(hosts, fmus, tmp_pat
             assert_same_run(linux, win)
             assert (linux[1] == 0).all(), (name, linux[2])
             continue
-        rows = random_rows(starts, rng)
+        rows = random_rows(starts, rng, nonnegative=nonnegative_inputs(fmus[name]))
         linux, win = both(pair, rows, tmp_path / name, layout=(ins, out0, nout))
         assert_same_run(linux, win)
         status, lines = linux[1], linux[2]
@@ -354,7 +368,8 @@ def test_every_fmi3_windows_binary_equals_linux_on_random_inputs(fmus, fmus3, wi
                       binaries / "x86_64-windows" / f"{ident}.dll", token, env=wine["env"],
                       windows=True))
         ins, starts, out0, nout = md_layout(fmus[name])  # FMI 2.0 twin: same references
-        rows = random_rows(starts, rng) if ins else np.zeros((300, 0))
+        rows = (random_rows(starts, rng, nonnegative=nonnegative_inputs(fmus[name])) if ins
+                else np.zeros((300, 0)))
         linux_run, win_run = both(pair, rows, tmp_path / f"{name}_runs",
                                   layout=(ins, out0, nout))
         assert_same_run(linux_run, win_run)

@@ -4,6 +4,8 @@
 C (the task-space model and, with the forward kinematics, the joint-space one);
 :mod:`~og5_fmi.codegen.checks` prints the validity margins as C;
 :mod:`~og5_fmi.codegen.drive` the drive step (Python, the C drive bank, one drive's C);
+:mod:`~og5_fmi.codegen.plant` holds the plant's forward dynamics and RK4 as one C core
+(``c/og5_plant_core.c``, for ``Og5Plant`` and a batch translation unit);
 :mod:`~og5_fmi.codegen.trajectory` prints the trajectory source (task motion and joint
 reference at a time) as self-contained C; :mod:`~og5_fmi.codegen.compile` compiles and
 loads generated C through ctypes and cross-compiles it for other platforms (win64 with
@@ -35,6 +37,7 @@ from og5_fmi.codegen.drive import (
     drive_step_python_source,
     trace_drive_step,
 )
+from og5_fmi.codegen.plant import plant_core_header, plant_core_sources
 from og5_fmi.codegen.source import (
     JOINT_INPUT_NAMES,
     JOINT_OUTPUT_NAMES,
@@ -72,5 +75,5 @@ __all__ = [
     "FK_RULE_NAMES", "fk_constraints_header",
     "DriveTrace", "drive_bank_c_source", "drive_fmu_c_sources", "drive_step_function",
     "drive_step_python_source", "trace_drive_step", "JOINT_INPUT_NAMES", "JOINT_OUTPUT_NAMES",
-    "trace_joint",
+    "trace_joint", "plant_core_header", "plant_core_sources",
 ]

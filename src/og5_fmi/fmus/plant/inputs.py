@@ -10,11 +10,15 @@ step (the smooth law's jerk jumps), so what is left is the coupling of the effor
 with the state's change over a step (~1e-8 of the stroke on traj1 at 1 ms, docs/fmus.md).
 :func:`effort_holds` gives the held midpoint value (rates 0), what a master sampling the
 effort once per step does: its error is second order, h^2/12 of the acceleration's change.
+With the plant's drive inputs (``drive_inertia_<joint>`` J, ``drive_damping_<joint>`` B, held
+over the run) both take ``inertia=J, damping=B``: the efforts are then those the plant
+needs to follow the trajectory, ``Q + J ddq + B dq`` per joint.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from og5_fmi.analysis.dynamics import inverse_dynamics
 from og5_fmi.analysis.params import Machine
@@ -30,8 +34,25 @@ def _steps(trajectory: Trajectory, dt: float) -> int:
     return int(np.floor(trajectory.duration / dt + 1e-9))
 
 
+def _drive_vector(x: ArrayLike | None, what: str) -> np.ndarray:
+    a = np.zeros(5) if x is None else np.asarray(x, dtype=float)
+    if a.shape != (5,) or not np.isfinite(a).all() or (a < 0).any():
+        raise Og5Error(f"Og5Plant inputs: {what} must be 5 finite values >= 0 (joint order), "
+                       f"got {x!r}")
+    return a
+
+
+def _efforts(trajectory: Trajectory, machine: Machine, t: np.ndarray, inertia,
+             damping) -> np.ndarray:
+    """The efforts (N, 5) at the times t [s]: the inverse dynamics' plus J ddq + B dq."""
+    J, B = _drive_vector(inertia, "inertia"), _drive_vector(damping, "damping")
+    res = inverse_dynamics(trajectory.sample(t=t), machine)
+    return res.Q + J * res.joints.ddq + B * res.joints.dq
+
+
 def effort_ramps(trajectory: Trajectory, machine: Machine, dt: float = 1e-3,
-                 parts: int = 8) -> tuple[np.ndarray, np.ndarray]:
+                 parts: int = 8, inertia: ArrayLike | None = None,
+                 damping: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The efforts ramped over each step of ``dt`` [s] along ``trajectory``.
 
     Parameters
@@ -44,6 +65,9 @@ def effort_ramps(trajectory: Trajectory, machine: Machine, dt: float = 1e-3,
         Communication step [s].
     parts : int
         Sub-intervals of each step for the 3-point Gauss quadrature of the moments.
+    inertia, damping : array_like, shape (5,), optional
+        The plant's drive inputs J [kg, kg, kg, kg.m2, kg.m2] and B [N.s/m | N.m.s/rad]
+        (default 0): their efforts ``J ddq + B dq`` are added.
 
     Returns
     -------
@@ -57,16 +81,18 @@ def effort_ramps(trajectory: Trajectory, machine: Machine, dt: float = 1e-3,
     s = ((np.arange(parts)[:, None] + (1 + x[None]) / 2) * dt / parts).ravel()
     ws = np.tile(w / 2 * dt / parts, parts)
     t = (np.arange(n)[:, None] * dt + s[None]).ravel()
-    Q = inverse_dynamics(trajectory.sample(t=t), machine).Q.reshape(n, len(s), 5)
+    Q = _efforts(trajectory, machine, t, inertia, damping).reshape(n, len(s), 5)
     mean = np.einsum("k,nkj->nj", ws, Q) / dt
     slope = 12 * np.einsum("k,nkj->nj", ws * (s - dt / 2), Q) / dt**3
     return mean - slope * dt / 2, slope
 
 
-def effort_holds(trajectory: Trajectory, machine: Machine,
-                 dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
-    """The efforts held over each step of ``dt`` [s]: the inverse dynamics at the step's
-    midpoint, rates 0 (shapes and units of :func:`effort_ramps`)."""
+def effort_holds(trajectory: Trajectory, machine: Machine, dt: float = 1e-3,
+                 inertia: ArrayLike | None = None,
+                 damping: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The efforts held over each step of ``dt`` [s]: the inverse dynamics (plus ``J ddq +
+    B dq`` for the drive inputs ``inertia``, ``damping``) at the step's midpoint, rates 0
+    (shapes, units and arguments of :func:`effort_ramps`)."""
     n = _steps(trajectory, dt)
-    Q = inverse_dynamics(trajectory.sample(t=np.arange(n) * dt + dt / 2), machine).Q
+    Q = _efforts(trajectory, machine, np.arange(n) * dt + dt / 2, inertia, damping)
     return Q, np.zeros_like(Q)
