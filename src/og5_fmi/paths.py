@@ -18,8 +18,8 @@ from pathlib import Path
 
 from og5_fmi.errors import Og5Error
 
-__all__ = ["FMU_DIR_ENV", "checkout_root", "fmu_dir", "library_cache", "package_file",
-           "resource_path"]
+__all__ = ["FMU_DIR_ENV", "FMU_SOURCES_PACKAGE", "checkout_root", "fmu_dir",
+           "fmu_source_dir", "library_cache", "package_file", "resource_path"]
 
 #: Environment variable overriding :func:`fmu_dir`.
 FMU_DIR_ENV = "OG5_MODELS"
@@ -68,6 +68,29 @@ def checkout_root() -> Path | None:
             and (root / "fmu_src").is_dir()):
         return root
     return None
+
+
+#: The installed package holding the FMU sources (a checkout's ``fmu_src/`` in the wheel).
+FMU_SOURCES_PACKAGE = "og5_fmi.fmi.sources"
+
+
+def fmu_source_dir() -> Path:
+    """Folder of the generic FMU sources (:mod:`og5_fmi.fmi.source_files`): the checkout's
+    ``fmu_src/`` when og5_fmi runs from one, else the installed :data:`FMU_SOURCES_PACKAGE`.
+
+    Raises
+    ------
+    Og5Error
+        Neither a checkout nor an installed ``og5_fmi.fmi.sources``: a broken install.
+    """
+    root = checkout_root()
+    if root is not None:
+        return root / "fmu_src"
+    try:
+        return resource_path(FMU_SOURCES_PACKAGE)
+    except ModuleNotFoundError as exc:
+        raise Og5Error(f"the FMU sources ({FMU_SOURCES_PACKAGE}) are not installed; "
+                       "reinstall og5-fmi") from exc
 
 
 def _user_cache(kind: str = "fmus") -> Path:

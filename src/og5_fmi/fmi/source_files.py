@@ -16,7 +16,7 @@ import hashlib
 from pathlib import Path
 
 from og5_fmi.errors import Og5Error
-from og5_fmi.paths import checkout_root, resource_path
+from og5_fmi.paths import FMU_SOURCES_PACKAGE, fmu_source_dir, resource_path
 
 __all__ = ["BUILD_STAMP", "SOURCES_PACKAGE", "model_source", "source_dir", "source_file",
            "sources_digest"]
@@ -29,7 +29,7 @@ BUILD_STAMP = "resources/og5_build.txt"
 _SOURCE_SUFFIXES = (".py", ".c", ".h", ".toml", ".j2")
 
 #: The installed package holding the FMU sources.
-SOURCES_PACKAGE = "og5_fmi.fmi.sources"
+SOURCES_PACKAGE = FMU_SOURCES_PACKAGE
 
 
 def source_dir() -> Path:
@@ -40,14 +40,7 @@ def source_dir() -> Path:
     Og5Error
         Neither a checkout nor an installed ``og5_fmi.fmi.sources``: a broken install.
     """
-    root = checkout_root()
-    if root is not None:
-        return root / "fmu_src"
-    try:
-        return resource_path(SOURCES_PACKAGE)
-    except ModuleNotFoundError as exc:
-        raise Og5Error(f"the FMU sources ({SOURCES_PACKAGE}) are not installed; "
-                       "reinstall og5-fmi") from exc
+    return fmu_source_dir()
 
 
 def source_file(name: str) -> Path:
