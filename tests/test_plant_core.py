@@ -1,7 +1,7 @@
-"""The plant core (``og5_fmi.codegen.plant``, ``codegen/c/og5_plant_core.c``) in one
-translation unit with the batch library's sources: it compiles there at -Wall -Wextra
--Werror without a name clash, and through ctypes its accelerations are numpy's and its
-RK4 step is the ``Og5Plant`` FMU's, drive inputs included."""
+"""The plant core (``og5_fmi.codegen.plant``, ``codegen/c/og5_plant_core.c``) in the batch
+library's translation unit: the library's sources compile at -Wall -Wextra -Werror without
+a name clash, and through ctypes the core's accelerations are numpy's and its RK4 step is
+the ``Og5Plant`` FMU's, drive inputs included."""
 
 import ctypes
 
@@ -11,17 +11,10 @@ import pytest
 from og5_fmi.analysis.dynamics import bias_efforts, mass_matrix, param_vector
 from og5_fmi.codegen import batch
 from og5_fmi.codegen.checks import GEOMETRY_PARAMETERS
-from og5_fmi.codegen.compile import compile_shared
 from og5_fmi.codegen.plant import CORE_SOURCE, IN_FIELDS, plant_core_sources
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuInstance
-from og5_fmi.fmi.source_files import source_file
 from og5_fmi.model.names import EFFORTS, JOINTS, TOOL_FORCE
-
-#: One translation unit: the batch library's loop (with og5_batch.h: the drive bank, the
-#: forward kinematics, the task model, og5_constraints.h), the joint model and the core.
-UNIT = ('#include "og5_batch_loop.c"\n#include "og5_joint_model.c"\n'
-        f'#include "{CORE_SOURCE}"\n')
 
 
 class PlantIn(ctypes.Structure):
@@ -33,15 +26,13 @@ def _ptr(a):
 
 
 @pytest.fixture(scope="module")
-def core(tmp_path_factory, machine):
-    """The library of the one translation unit (and og5_repr.c beside it), loaded."""
-    sources = {**batch.batch_library_sources(), **plant_core_sources(),
-               "og5_plant_unit.c": UNIT, "og5_repr.c": source_file("og5_repr.c").read_text(),
-               "og5_repr.h": source_file("og5_repr.h").read_text()}
-    out = tmp_path_factory.mktemp("plant_core") / "og5_plant_unit.so"
-    compile_shared(sources, ["og5_plant_unit.c", "og5_repr.c"], out,
-                   extra_flags=(*batch.BATCH_FLAGS, "-Werror"))
-    lib = ctypes.CDLL(str(out))
+def core(machine):
+    """The batch library (the loop's translation unit includes the joint model and the
+    core, og5_repr.c beside it; the Og5Plant FMU's source test compiles the core at -Wall
+    -Wextra without warnings)."""
+    sources = batch.batch_library_sources()
+    assert CORE_SOURCE in sources and set(plant_core_sources()) <= set(sources)
+    lib = batch.batch_library()
     lib.og5_plant_rk4.argtypes = [ctypes.POINTER(PlantIn), ctypes.c_double, ctypes.c_double,
                                   ctypes.c_int, ctypes.c_void_p, ctypes.c_char_p,
                                   ctypes.c_size_t]

@@ -39,14 +39,17 @@ from pathlib import Path
 from og5_fmi.codegen.checks import GEOMETRY_PARAMETERS, constraints_header
 from og5_fmi.codegen.compile import compile_shared
 from og5_fmi.codegen.drive import drive_bank_c_source, drive_fmu_c_sources
+from og5_fmi.codegen.plant import CORE_SOURCE, plant_core_sources
 from og5_fmi.codegen.source import c_header, c_source, task_row_c_source
-from og5_fmi.model.drive import STEP_RESULTS
+from og5_fmi.model.drive import STEP_RESULTS, TORQUE_OUTPUTS
 from og5_fmi.model.dynamics import OUTPUT_NAMES, PARAM_NAMES
+from og5_fmi.paths import fmu_source_dir
 
-__all__ = ["BATCH_FLAGS", "LOOP_SOURCE", "RUN_FIELDS", "STATUS_DIVERGED", "STATUS_DONE",
-           "STATUS_INPUTS", "STEP_INCLUDES", "batch_header", "batch_library",
-           "batch_library_key", "batch_library_sources", "batch_loop_c_source",
-           "batch_step_sources", "build_batch_library"]
+__all__ = ["BATCH_FLAGS", "COMPILED", "COUPLING_EFFORTS", "COUPLING_PLANT", "LOOP_SOURCE",
+           "MESSAGE_SIZE", "RUN_FIELDS", "STATUS_DIVERGED", "STATUS_DONE", "STATUS_INPUTS",
+           "STATUS_PLANT", "STEP_INCLUDES", "batch_header", "batch_library", "batch_library_key",
+           "batch_library_sources", "batch_loop_c_source", "batch_step_sources",
+           "build_batch_library"]
 
 #: gcc flags of the batch library: no fused multiply-add (bit-for-bit with Python), and the
 #: generated tables of the checks header that the loop does not use.
@@ -56,6 +59,16 @@ BATCH_FLAGS: tuple[str, ...] = ("-ffp-contract=off", "-Wno-unused-function",
 #: ``og5_batch_run.status``: the run finished, diverged (|tracking error| beyond the
 #: limit), or met inputs the mechanism model refuses (the FMU's input checks).
 STATUS_DONE, STATUS_DIVERGED, STATUS_INPUTS = 0, 1, 2
+#: ``og5_batch_run.status`` of the plant coupling: the plant refused a step (the state left
+#: the workspace or M became singular; the reason in ``msg``).
+STATUS_PLANT = 3
+
+#: ``og5_batch_run.coupling``: the mechanism's efforts fed back (``lumped``, ``naive``),
+#: or the drives in torque mode around its forward dynamics (``plant``).
+COUPLING_EFFORTS, COUPLING_PLANT = 0, 1
+
+#: Size of the message buffer ``og5_batch_run.msg`` points to (the plant coupling).
+MESSAGE_SIZE = 512
 
 #: Fields of ``og5_batch_run`` after the five drive structs: (name, C type, count); C types
 #: ``double``, ``ptr`` (a pointer) or ``i64``. Inputs first, then what the loop reports.
@@ -84,6 +97,10 @@ RUN_FIELDS: tuple[tuple[str, str, int], ...] = (
     ("f", "double", 5),                     # loop state: the held remainders
     ("com", "double", 5 * len(STEP_RESULTS)),   # committed drive results (output-major)
     ("pred", "double", 5 * len(STEP_RESULTS)),  # the predictor's
+    ("coupling", "i64", 1),                 # COUPLING_*
+    ("pterm", "double", 15),                # plant: held N/kappa, N^2 J_mt/kappa, N^2 b/kappa
+    ("x", "double", 10),                    # plant: its state (q, dq)
+    ("msg", "ptr", 1),                      # plant: MESSAGE_SIZE chars for a refused step
 )
 
 _CTYPE = {"double": "double", "ptr": "void *", "i64": "long long"}
@@ -105,12 +122,15 @@ def _result_macros() -> list[str]:
     efforts = ("F_1", "F_2", "F_3", "T_1", "T_2")
     lines = [f"#define OG5_RES_{n} {k}" for k, n in enumerate(STEP_RESULTS)]
     lines.append(f"#define OG5_NRES {len(STEP_RESULTS)}")
+    lines += [f"#define OG5_TORQUE_{n} {k}" for k, n in enumerate(TORQUE_OUTPUTS)]
+    lines.append(f"#define OG5_NTORQUE {len(TORQUE_OUTPUTS)}")
     lines.append("static const int og5_q_out[5] = {"
                  + ", ".join(str(OUTPUT_NAMES.index(n)) for n in efforts) + "};")
     lines += [f"#define OG5_FP_{n} {k}" for k, n in enumerate(GEOMETRY_PARAMETERS)]
-    lines += [f"#define OG5_{n} {v}" for n, v in (("DONE", STATUS_DONE),
-                                                 ("DIVERGED", STATUS_DIVERGED),
-                                                 ("INPUTS", STATUS_INPUTS))]
+    lines += [f"#define OG5_{n} {v}" for n, v in (
+        ("DONE", STATUS_DONE), ("DIVERGED", STATUS_DIVERGED), ("INPUTS", STATUS_INPUTS),
+        ("PLANT", STATUS_PLANT), ("COUPLING_PLANT", COUPLING_PLANT),
+        ("MESSAGE_SIZE", MESSAGE_SIZE))]
     return lines
 
 
@@ -130,27 +150,41 @@ def batch_loop_c_source() -> str:
 
 
 def batch_header(drives: str = "og5_drives.c", task_row: str = "og5_task_row.c",
-                 model: str = "og5_model.c") -> str:
+                 model: str = "og5_model.c", plant: bool = True) -> str:
     """``og5_batch.h``: what the loop is compiled over: the drive bank, the forward
     kinematics and the model sources of :func:`batch_library_sources` (included, one
-    translation unit, so gcc inlines them into the loop), the result macros and the run
-    struct. ``drives``, ``task_row``, ``model``: the names of the included files (the
-    ``Og5ClosedLoop`` FMU's, :func:`batch_step_sources`, differ)."""
+    translation unit, so gcc inlines them into the loop), with ``plant`` the joint-space
+    model and the plant core (:mod:`og5_fmi.codegen.plant`, the ``plant`` coupling), the
+    result macros and the run struct. ``drives``, ``task_row``, ``model``: the names of the
+    included files (the ``Og5ClosedLoop`` FMU's, :func:`batch_step_sources`, differ; it has
+    no plant)."""
+    core = ['#include "og5_joint_model.c"', f'#include "{CORE_SOURCE}"'] if plant else []
     lines = [f"/* {_GENERATED} */", "#ifndef OG5_BATCH_H", "#define OG5_BATCH_H",
              "#include <math.h>", "#include <stddef.h>", "#include <string.h>",
              "#include <time.h>", "",
              f'#include "{drives}"', f'#include "{task_row}"', f'#include "{model}"',
-             "", *_result_macros(), '#include "og5_constraints.h"', "", *_struct_c(), "",
-             "#endif"]
+             "", *_result_macros(), '#include "og5_constraints.h"', *core, "", *_struct_c(),
+             "", "#endif"]
     return "\n".join(lines) + "\n"
 
 
+#: The files of the batch library compiled on their own (the rest are included).
+COMPILED = (LOOP_SOURCE, "og5_repr.c")
+
+
 def batch_library_sources() -> dict[str, str]:
-    """Every source file of the batch library by name (:data:`LOOP_SOURCE` is compiled)."""
-    return {LOOP_SOURCE: batch_loop_c_source(), "og5_batch.h": batch_header(),
-            "og5_drives.c": drive_bank_c_source(), "og5_task_row.c": task_row_c_source(),
-            "og5_model.c": c_source(), "og5_model.h": c_header(),
-            "og5_constraints.h": constraints_header()}
+    """Every source file of the batch library by name (:data:`COMPILED` are compiled): the
+    loop and what it includes, the plant core's files
+    (:func:`~og5_fmi.codegen.plant.plant_core_sources`) and the FMU sources' ``og5_repr``
+    (its messages quote values as the FMUs do)."""
+    files = {LOOP_SOURCE: batch_loop_c_source(), "og5_batch.h": batch_header(),
+             "og5_drives.c": drive_bank_c_source(), "og5_task_row.c": task_row_c_source(),
+             "og5_model.c": c_source(), "og5_model.h": c_header(),
+             "og5_constraints.h": constraints_header()}
+    files.update(plant_core_sources())
+    for name in ("og5_repr.c", "og5_repr.h"):
+        files[name] = (fmu_source_dir() / name).read_text()
+    return files
 
 
 #: The files the ``Og5ClosedLoop`` FMU includes into its hooks' translation unit, by their
@@ -171,11 +205,13 @@ def batch_step_sources() -> dict[str, str]:
     with the rest state and signals helpers), the C files under the header names of
     :data:`STEP_INCLUDES` (``og5_batch_loop_impl.h`` ...); none is compiled on its own."""
     files = batch_library_sources()
-    del files["og5_drives.c"]
+    for name in ("og5_drives.c", *plant_core_sources(), "og5_repr.c", "og5_repr.h"):
+        files.pop(name, None)
+    files.update({"og5_model.h": c_header(), "og5_constraints.h": constraints_header()})
     files.update(drive_fmu_c_sources())
     files["og5_batch.h"] = batch_header(STEP_INCLUDES["og5_drive_model.c"],
                                         STEP_INCLUDES["og5_task_row.c"],
-                                        STEP_INCLUDES["og5_model.c"])
+                                        STEP_INCLUDES["og5_model.c"], plant=False)
     for name, header in STEP_INCLUDES.items():
         files[header] = _INCLUDED + files.pop(name)
     return files
@@ -183,7 +219,8 @@ def batch_step_sources() -> dict[str, str]:
 
 def batch_library_key() -> str:
     """Hash (16 hex digits) of what the batch library is generated from: the texts of the
-    model and codegen modules, the compiler command and the flags. Computed without
+    model and codegen modules, of its C files (``codegen/c/``, ``og5_repr``), the compiler
+    command and the flags. Computed without
     tracing, so a cached library is found without sympy."""
     import og5_fmi.codegen as codegen
     import og5_fmi.model as model
@@ -191,7 +228,8 @@ def batch_library_key() -> str:
     h = hashlib.sha256()
     paths = [p for pkg in (model, codegen)
              for p in sorted(Path(pkg.__file__).parent.glob("*.py"))]
-    for path in (*paths, _loop_path()):
+    repr_c = [fmu_source_dir() / n for n in ("og5_repr.c", "og5_repr.h")]
+    for path in (*paths, *sorted(_loop_path().parent.glob("*.c")), *repr_c):
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     h.update(repr((os.environ.get("CC", "gcc"), BATCH_FLAGS)).encode())
     return h.hexdigest()[:16]
@@ -201,7 +239,7 @@ def build_batch_library(path: Path) -> ctypes.CDLL:
     """Generate and compile the batch library to ``path`` (~2 s: tracing and gcc) and load
     it."""
     sources = batch_library_sources()
-    compile_shared(sources, [LOOP_SOURCE], Path(path), extra_flags=BATCH_FLAGS)
+    compile_shared(sources, list(COMPILED), Path(path), extra_flags=BATCH_FLAGS)
     return _load(path)
 
 

@@ -31,11 +31,16 @@ import numpy as np
 from og5_fmi.analysis.catalog import Catalog, Motor, load_catalog
 from og5_fmi.analysis.params import Machine
 from og5_fmi.codegen.batch import (
+    COUPLING_EFFORTS,
+    COUPLING_PLANT,
+    MESSAGE_SIZE,
     STATUS_DIVERGED,
     STATUS_INPUTS,
+    STATUS_PLANT,
     batch_library,
 )
 from og5_fmi.cosim.compiled import RunStruct, fill_run
+from og5_fmi.cosim.plant_loop import plant_start
 from og5_fmi.cosim.result import (
     CosimError,
     CosimResult,
@@ -50,11 +55,13 @@ from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.model.dynamics import OUTPUT_NAMES, PARAM_NAMES
 
-__all__ = ["MODEL", "BatchRun", "batch_run_from_cosim_kwargs", "check_batch_options",
+__all__ = ["MODEL", "PLANT_MODEL", "BatchRun", "batch_run_from_cosim_kwargs", "check_batch_options",
            "run_batch"]
 
 #: The mechanism model the batch engine evaluates (named in its errors, as the FMU is).
 MODEL = "Og5InverseDynamics"
+#: The plant model of the ``plant`` coupling (named in its errors).
+PLANT_MODEL = "Og5Plant"
 
 _Q_IDX = [OUTPUT_NAMES.index(n) for n in ("F_1", "F_2", "F_3", "T_1", "T_2")]
 _M_IDX = [OUTPUT_NAMES.index(f"M_{i}{i}") for i in range(1, 6)]
@@ -117,6 +124,7 @@ class _Prepared:
     check: dict
     tool: tuple[float, float, float] = (0.0, 0.0, 0.0)
     tools: np.ndarray | None = None
+    message: ctypes.Array | None = None  # the plant coupling's refusal text
 
 
 def _parameters(machine: Machine):
@@ -186,12 +194,13 @@ def _prepare(run: ClosedLoop, lib, cat: Catalog, machines: dict) -> _Prepared | 
     y0 = _evaluate(lib, u0, prm)
     motors = run.motors if run.motors is not None else default_motors(run.catalog or cat)
     m0 = tuple(y0[i] for i in _M_IDX)
-    lumped = m0 if run.coupling == "lumped" else (0.0,) * 5
+    lumped = (0.0,) * 5 if run.coupling == "naive" else m0
     drives = make_drives(motors, lumped, dt, run.catalog or cat, run.tunings, run.screw)
     for i, d in enumerate(drives):
         d.reset(q0[i], y0[_Q_IDX[i]])
     return _Prepared(run, tuple(motors), tuple(lumped), np.hstack([q, dq, ddq]),
-                     np.empty((n, 51)), drives, prm, geo, q0, check, tool0, tools)
+                     np.empty((n, 51)), drives, prm, geo, q0, check, tool0, tools,
+                     ctypes.create_string_buffer(MESSAGE_SIZE))
 
 
 def _fill(slot: RunStruct, p: _Prepared) -> None:
@@ -201,6 +210,12 @@ def _fill(slot: RunStruct, p: _Prepared) -> None:
              run.divergence_limit, p.tool, run.corrector, p.refs, p.out, p.tools)
     slot.prm[:] = p.prm
     slot.geo[:] = p.geo
+    slot.coupling = COUPLING_PLANT if run.coupling == "plant" else COUPLING_EFFORTS
+    if run.coupling == "plant":
+        terms = plant_start(p.drives)
+        slot.pterm[:] = terms.gain + terms.inertia + terms.damping
+        slot.x[:] = list(p.q0) + [0.0] * 5
+        slot.msg = ctypes.cast(p.message, ctypes.c_void_p)
 
 
 def _outcome(p: _Prepared, slot: RunStruct) -> CosimResult | CosimError:
@@ -211,6 +226,10 @@ def _outcome(p: _Prepared, slot: RunStruct) -> CosimResult | CosimError:
                                 run.divergence_limit, run.coupling, _result(p.out[:k]))
     if slot.status == STATUS_INPUTS:
         return _refused(run, k * run.dt, slot.bad[:], p.check, p.out[:k])
+    if slot.status == STATUS_PLANT:
+        msg, t = p.message.value.decode(errors="replace"), k * run.dt
+        return CosimError(f"{PLANT_MODEL} failed at t = {t:.6g} s (step refused): {msg}", t,
+                          PLANT_MODEL, variable_in(msg), _result(p.out[:k]))
     return CosimResult(_structured(p.out), tuple(m.name for m in p.motors), run.dt,
                        run.coupling, p.lumped, float(slot.wall), "batch (generated model)")
 

@@ -63,6 +63,7 @@ from og5_fmi.analysis.params import Machine
 from og5_fmi.codegen.batch import batch_library
 from og5_fmi.codegen.loop import loop_library
 from og5_fmi.cosim.compiled import RunStruct, fill_run, fmu_loop, sync_drives
+from og5_fmi.cosim.plant_loop import run_plant_loop
 from og5_fmi.cosim.result import (
     CHANNELS,
     CosimError,
@@ -162,9 +163,11 @@ def run_cosim(trajectory, machine: Machine, motors: Sequence[Motor] | None = Non
         (only for :class:`~og5_fmi.analysis.trajectory.Trajectory`).
     trajectory_fmu : path, optional
         The trajectory FMU for ``source="fmu"`` (default ``models/Og5Trajectory.fmu``).
-    coupling : {"lumped", "naive"}
+    coupling : {"lumped", "naive", "plant"}
         ``lumped``: each drive carries the FMU's M_ii at the start pose, the rest is fed
-        back; ``naive``: nothing lumped, the whole effort fed back (unstable at 1 kHz).
+        back; ``naive``: nothing lumped, the whole effort fed back (unstable at 1 kHz);
+        ``plant``: the drives in torque mode around ``Og5Plant`` (``fmu_path`` is then the
+        plant FMU; :mod:`og5_fmi.cosim.plant_loop`).
     divergence_limit : float
         Abort with :class:`CosimError` when |tracking error| exceeds this [m | rad].
     progress : callable, optional
@@ -223,6 +226,8 @@ def run_fmu_loop(loop: ClosedLoop, options: FmuOptions | None = None,
         An FMU call failed or the loop diverged; ``.partial`` has the completed steps.
     """
     options = options or FmuOptions()
+    if loop.coupling == "plant":
+        return run_plant_loop(loop, options, progress)
     cat = loop.catalog or load_catalog()
     motors = loop.motors if loop.motors is not None else default_motors(cat)
     fmu_path = Path(options.fmu_path) if options.fmu_path else default_mechanism_fmu()

@@ -97,7 +97,7 @@ class CosimResult:
     dt : float
         Step [s].
     coupling : str
-        ``lumped`` or ``naive``.
+        ``lumped``, ``naive``, ``plant`` or ``monolithic``.
     lumped_inertia : tuple of float
         M_ii lumped into each drive [kg | kg.m2].
     wall_time : float
@@ -153,19 +153,24 @@ class CosimResult:
             atomic_write_text(path, text)
         return text
 
-    def plot(self, path: str | Path | None = None, title: str = ""):
-        """Tracking errors, motor torques and motor speeds per axis against time."""
+    def plot(self, path: str | Path | None = None, title: str = "",
+             other: CosimResult | None = None, other_label: str = ""):
+        """Tracking errors, motor torques and motor speeds per axis against time; with
+        ``other`` (another run of the same loop, e.g. the drives around ``Og5Plant``) its
+        curves dashed in the same colours, labelled ``other_label``."""
         from og5_fmi.plotting import pyplot, save_figure
 
         plt = pyplot()
         fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
-        t = self.t
+        channels = ("error", "motor_torque", "motor_speed")
         for col, sel, unit in ((0, range(3), ("m", "N.m")), (1, range(3, 5), ("rad", "N.m"))):
             for i in sel:
-                lbl = JOINTS[i]
-                axes[0, col].plot(t, self.axis(i, "error"), label=lbl)
-                axes[1, col].plot(t, self.axis(i, "motor_torque"), label=lbl)
-                axes[2, col].plot(t, self.axis(i, "motor_speed"), label=lbl)
+                for row, ch in enumerate(channels):
+                    line, = axes[row, col].plot(self.t, self.axis(i, ch), label=JOINTS[i])
+                    if other is not None:
+                        axes[row, col].plot(other.t, other.axis(i, ch), "--", lw=1.0,
+                                            color=line.get_color(),
+                                            label=f"{JOINTS[i]} {other_label}".rstrip())
             axes[0, col].set_ylabel(f"tracking error [{unit[0]}]")
             axes[1, col].set_ylabel("motor torque [N.m]")
             axes[2, col].set_ylabel("motor speed [rad/s]")

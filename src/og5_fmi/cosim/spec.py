@@ -28,11 +28,15 @@ from og5_fmi.analysis.catalog import Catalog, Motor
 from og5_fmi.analysis.params import Machine
 from og5_fmi.errors import Og5Error
 
-__all__ = ["ENGINES", "ClosedLoop", "FmuOptions"]
+__all__ = ["COUPLINGS", "ENGINES", "ClosedLoop", "FmuOptions"]
 
 #: The engines :func:`og5_fmi.cosim.run_loop` knows, and ``"auto"`` (the batch engine
 #: where a C compiler is available and the FMU options are the defaults, else ``"fmu"``).
 ENGINES = ("auto", "fmu", "batch", "monolithic")
+
+#: How the drives meet the mechanism: ``lumped`` and ``naive`` around its inverse dynamics
+#: (efforts fed back), ``plant`` around its forward dynamics (``Og5Plant``).
+COUPLINGS = ("lumped", "naive", "plant")
 
 
 @dataclass(frozen=True)
@@ -50,9 +54,11 @@ class ClosedLoop:
         :func:`~og5_fmi.drive.axis.default_motors`.
     dt : float
         Communication step [s].
-    coupling : {"lumped", "naive"}
+    coupling : {"lumped", "naive", "plant"}
         ``lumped``: each drive carries the mechanism's M_ii at the start pose, the rest is
-        fed back; ``naive``: nothing lumped, the whole effort fed back (unstable at 1 kHz).
+        fed back; ``naive``: nothing lumped, the whole effort fed back (unstable at 1 kHz);
+        ``plant``: the drives in torque mode around the mechanism's forward dynamics
+        (``Og5Plant``, :mod:`og5_fmi.cosim.plant_loop`; ``corrector`` does not apply).
     catalog : Catalog, optional
         For the default motors and ball screw.
     tunings : 5 Tuning, optional
@@ -83,8 +89,9 @@ class ClosedLoop:
     corrector: bool = True
 
     def __post_init__(self) -> None:
-        if self.coupling not in ("lumped", "naive"):
-            raise Og5Error(f"coupling must be 'lumped' or 'naive', got {self.coupling!r}")
+        if self.coupling not in COUPLINGS:
+            raise Og5Error(f"coupling must be one of {', '.join(map(repr, COUPLINGS))}, got "
+                           f"{self.coupling!r}")
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise Og5Error(f"dt must be > 0 s, got {self.dt}")
         if self.corrector not in (True, False):
@@ -133,7 +140,8 @@ class FmuOptions:
     ----------
     fmu_path : path, optional
         Mechanism FMU (default :func:`~og5_fmi.fmus.build.default_mechanism_fmu`, the native
-        ``Og5InverseDynamicsNative``; any FMU with the contract, e.g. the pythonfmu export).
+        ``Og5InverseDynamicsNative``; any FMU with the contract, e.g. the pythonfmu export;
+        with ``coupling="plant"`` an ``Og5Plant``, default built on first use).
     source : {"python", "fmu"}
         The reference from the trajectory object, or from the ``Og5Trajectory`` FMU (only
         for a :class:`~og5_fmi.analysis.trajectory.Trajectory`).

@@ -167,10 +167,99 @@ static double og5_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* The plant coupling (og5_fmi.cosim.plant_loop, the same operations in the same order): the
+ * drives in torque mode around the plant core's forward dynamics (og5_plant_core.c). r->x
+ * is the plant's state, r->pterm the drive terms held over a step (N/kappa, N^2 J_mt/kappa,
+ * N^2 b/kappa; at rest from og5_fmi.cosim.plant_loop.plant_start). The tool force of a
+ * step's row evaluation is that of the step just taken (as the plant FMU's outputs are). */
+
+/* Step 1 and the row k: the accelerations under the held drive terms, the mechanism's
+ * efforts F = M ddq + h; 0, or 1 (diverged, or the plant refused the state). */
+static int og5_plant_row(og5_batch_run *r, og5_plant_in *in, long long k, const double *refs,
+                         double *F, double *ddq, double *row)
+{
+    double y[OG5_JOINT_NOUTPUT], Q[5];
+    const double zero[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    const double t = (double)k * r->dt;
+    for (int i = 0; i < 5; ++i)
+        Q[i] = r->pterm[i] * r->drive[i].tq;
+    in->Q = Q, in->dQ = zero, in->J = r->pterm + 5, in->B = r->pterm + 10;
+    if (og5_plant_accelerations(in, r->x, 0.0, t, ddq, y, (char *)r->msg, OG5_MESSAGE_SIZE)) {
+        r->status = OG5_PLANT;
+        return 1;
+    }
+    row[0] = t;
+    for (int i = 0; i < 5; ++i) {
+        double s = 0.0;
+        for (int j = 0; j < 5; ++j)
+            s += y[og5_plant_mass_out[i][j]] * ddq[j];
+        F[i] = s + y[og5_plant_bias_out[i]];
+        const double q = r->x[i], dq = r->x[5 + i], err = refs[i] - q;
+        if (!(fabs(err) <= r->limit[i])) {
+            r->status = OG5_DIVERGED, r->axis = i, r->err = err;
+            return 1;
+        }
+        const og5_drive *d = r->drive + i;
+        double *c = row + 1 + i * OG5_NCHAN;
+        c[0] = refs[i], c[1] = q, c[2] = err, c[3] = dq, c[4] = ddq[i];
+        c[5] = d->n * dq, c[6] = d->tq, c[7] = d->tq / d->kt, c[9] = F[i];
+    }
+    return 0;
+}
+
+/* Steps 2 and 3 of row k: the drives' torque-mode steps, the plant's step over dt, the
+ * voltages of the row; 0, or 1 when the plant refused a stage. */
+static int og5_plant_advance(og5_batch_run *r, og5_plant_in *in, long long k,
+                             const double *refs, const double *F, const double *ddq,
+                             double *row)
+{
+    double Q[5], dQ[5], out[OG5_NTORQUE];
+    for (int i = 0; i < 5; ++i) {
+        og5_drive *d = r->drive + i;
+        d->th = d->n * r->x[i], d->w = d->n * r->x[5 + i];
+        og5_drive_torque(d, refs[i], refs[5 + i], refs[10 + i], F[i] - d->m_load * ddq[i],
+                         out);
+        Q[i] = out[OG5_TORQUE_effort], dQ[i] = out[OG5_TORQUE_effort_rate];
+        r->pterm[i] = d->n / out[OG5_TORQUE_kappa];
+        r->pterm[5 + i] = out[OG5_TORQUE_inertia], r->pterm[10 + i] = out[OG5_TORQUE_damping];
+    }
+    in->Q = Q, in->dQ = dQ;
+    in->ft = r->tools ? r->tools + 3 * k : r->tool;
+    if (og5_plant_rk4(in, (double)k * r->dt, r->dt, 1, r->x, (char *)r->msg,
+                      OG5_MESSAGE_SIZE)) {
+        r->status = OG5_PLANT;
+        return 1;
+    }
+    for (int i = 0; i < 5; ++i)
+        row[1 + i * OG5_NCHAN + 8] = og5_drive_voltage(r->drive + i, r->drive[i].n * r->x[5 + i],
+                                                       r->drive[i].tq);
+    return 0;
+}
+
+static void og5_plant_one(og5_batch_run *r)
+{
+    double F[5], ddq[5];
+    og5_plant_in in = {r->geo, r->prm, r->tools ? r->tools : r->tool, NULL, NULL, NULL, NULL};
+    r->status = OG5_DONE, r->k_done = 0;
+    for (long long k = 0; k < r->n; ++k) {
+        const double *refs = r->refs + 15 * k;
+        double *row = r->out + OG5_NCOL * k;
+        if (og5_plant_row(r, &in, k, refs, F, ddq, row) ||
+            og5_plant_advance(r, &in, k, refs, F, ddq, row))
+            return;
+        r->k_done = k + 1;
+    }
+}
+
 static void og5_batch_one(og5_batch_run *r)
 {
     double Q[5];
     const double t0 = og5_now();
+    if (r->coupling == OG5_COUPLING_PLANT) {
+        og5_plant_one(r);
+        r->wall = og5_now() - t0;
+        return;
+    }
     og5_batch_begin(r);
     for (long long k = 0; k < r->n; ++k)
         if (og5_efforts(r, 0, Q) ||
