@@ -134,6 +134,8 @@ def test_study_writes_every_artefact(study_out):
     assert html.count("data:image/png;base64,") == 10 and "src='figures" not in html
     md = (out / "report.md").read_text()
     assert "## Verdict on the configured motors" in md and "NX430 EAF" in md
+    assert "co-sim vs around the plant: torque RMS diff / peak" in md
+    assert "Around the plant: the same drives closed around" in md
     for escaped in ("\\(", "\\)", "\\[", "\\]", "\\-", "\\!"):  # reads as written
         assert escaped not in md, escaped
 
@@ -174,6 +176,16 @@ def test_summary_schema(study_out):
     cm = case["cosim_vs_monolithic"]
     assert max(cm["torque_rms_diff_rel_peak"].values()) < 0.01
     assert max(cm["tracking_error_diff"][j] for j in joints[:3]) < 1e-6
+    # around Og5Plant (the exact coupling with RK4, tests/test_plant_coupling.py): about the
+    # monolithic reference's difference from the lumped coupling (not exactly: the study's
+    # Coulomb friction switches within steps, which RK4 and DOP853 resolve differently)
+    cp = case["cosim_vs_plant"]
+    for j in joints:
+        assert cp["torque_rms_diff_rel_peak"][j] == pytest.approx(
+            cm["torque_rms_diff_rel_peak"][j], rel=0.25, abs=1e-5)
+    assert doc["cosim_vs_plant_max"]["torque_rms_diff_rel_peak"] == max(
+        v for c in doc["cases"].values() for v in c["cosim_vs_plant"][
+            "torque_rms_diff_rel_peak"].values())
     assert abs(case["energy_balance"]["residual_rel"]) < 1e-9
     pc = doc["paper_choice"]
     assert pc["prismatic"] == "NX430 EAF" and pc["wrist"] == "FFA 20-80"

@@ -333,20 +333,37 @@ def _duty_text(duty: dict | None) -> str:
             + " runs, repeated")
 
 
+def _difference(cm: dict | None) -> tuple[str, str]:
+    """(worst torque RMS difference / peak, tracking error differences) of a comparison."""
+    if not cm:
+        return "-", "-"
+    tq = max(cm["torque_rms_diff_rel_peak"].values())
+    return f"{tq:.2%}", ", ".join(f"{j} {cm['tracking_error_diff'][j]:.1e}" for j in JOINTS)
+
+
 def _duty_row(name: str, c: dict) -> list[str]:
     eb = c["energy_balance"]
     ebs = (f"{eb['max_abs_residual_J']:.2g} J ({eb['max_abs_residual_rel']:.1e} of "
            "max abs(Delta E))" if eb and "max_abs_residual_J" in eb else "-")
-    cm = c["cosim_vs_monolithic"]
-    if not cm:
-        return [name, f"{c['duration_s']:.3f} s", ebs, "-", "-"]
-    tq = max(cm["torque_rms_diff_rel_peak"].values())
-    te = ", ".join(f"{j} {cm['tracking_error_diff'][j]:.1e}" for j in JOINTS)
-    return [name, f"{c['duration_s']:.3f} s", ebs, f"{tq:.2%}", te]
+    return [name, f"{c['duration_s']:.3f} s", ebs, *_difference(c["cosim_vs_monolithic"]),
+            *_difference(c.get("cosim_vs_plant"))]
+
+
+_PLANT_TEXT = (
+    "Around the plant: the same drives closed around the machine's forward dynamics "
+    "(Og5Plant: the full mass matrix, RK4) instead of the lumped coupling (each drive "
+    "carrying M_ii of the start pose, the rest of the inverse dynamics' efforts fed back "
+    "with a predictor-corrector). Each drive then hands the plant its lagged torque as a "
+    "moment-matched ramp and its rotor and viscous loss reflected to the joint "
+    "(N^2 J_mt / kappa, N^2 b / kappa). Both integrate the same equations; they differ by "
+    "the lumped coupling's explicit remainder (second order in the step) and the plant's "
+    "RK4 and ramp (fourth order, and the lag's shape within a step). The closed-loop "
+    "figures draw the plant run dashed.")
 
 
 def _duty_cycles(summary: StudySummary) -> Section:
     cfg = summary["config"]
+    plant = any(c.get("cosim_vs_plant") for c in summary["cases"].values())
     return section(2, "Duty cycles", [
         paragraph(f"Closed-loop co-simulation at dt = {cfg['dt'] * 1e3:g} ms, a dwell of "
                   f"{cfg['dwell']:g} s after each cycle; RMS, S1, thermal and drive continuous "
@@ -355,8 +372,10 @@ def _duty_cycles(summary: StudySummary) -> Section:
         paragraph("The energy balance residual is max over the path of |W - Delta E - "
                   "W_friction| (actuator work against the change of kinetic plus potential "
                   "energy, exact quadrature), the quantity the dynamics figures plot."),
+        *([paragraph(_PLANT_TEXT)] if plant else []),
         table(["case", "duration", "energy balance residual",
-               "co-sim vs monolithic: torque RMS diff / peak", "tracking error diff"],
+               "co-sim vs monolithic: torque RMS diff / peak", "tracking error diff",
+               "co-sim vs around the plant: torque RMS diff / peak", "tracking error diff"],
               [_duty_row(name, c) for name, c in summary["cases"].items()]),
         *(_case(name, summary["cases"][name], figs.files())
           for name, figs in summary.figures.cases.items())])

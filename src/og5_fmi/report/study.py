@@ -76,7 +76,10 @@ def _write_case(result: StudyResult, name: str, stage: Path) -> None:
                                                "balance (Figs. 15-17)", case.energy_series),
                 _inside(stage, figs.dynamics))
     motors = ", ".join(plot_text(m) for m in sorted(set(case.cosim.motors)))
-    case.cosim.plot(_inside(stage, figs.closed_loop), title=f"{label}: closed loop ({motors})")
+    title = f"{label}: closed loop ({motors})" + (
+        "; dashed: around Og5Plant" if case.plant is not None else "")
+    case.cosim.plot(_inside(stage, figs.closed_loop), title=title, other=case.plant,
+                    other_label="(plant)")
 
 
 def _write_quadrants(result: StudyResult, stage: Path) -> None:

@@ -38,6 +38,11 @@ class CaseResult:
     energy_series : EnergySeries or None
         The energy balance at the dynamics samples, exact quadrature (the dynamics
         figure's residual; None for a tool path from a CSV).
+    plant : CosimResult or None
+        The same loop with the drives closed around ``Og5Plant`` (``coupling="plant"``),
+        None when not run (``[study] plant = false``).
+    plant_error : dict or None
+        The co-simulation against it (:func:`og5_fmi.study.summary.compare_runs`).
     """
 
     trajectory: Trajectory | ToolPath | RapidMove
@@ -47,3 +52,5 @@ class CaseResult:
     energy: EnergyBalance | None
     monolithic_error: dict[str, dict[str, float]] | None = None
     energy_series: EnergySeries | None = None
+    plant: CosimResult | None = None
+    plant_error: dict[str, dict[str, float]] | None = None

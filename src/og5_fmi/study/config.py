@@ -193,6 +193,7 @@ class StudyConfig:
     dt: float = 1e-3
     dwell: float = 0.5
     monolithic: bool = True
+    plant: bool = True
     select: bool = True
     max_utilisation: Mapping[str, float] = field(default_factory=dict)
     default_max_utilisation: float = 100.0
@@ -246,6 +247,7 @@ _STUDY = Schema(
     Field("dt", float, unit="s", gt=0.0, check=_coarse_step),
     Field("dwell", float, unit="s", ge=0.0),
     Field("monolithic", bool),
+    Field("plant", bool),
     Field("select", bool),
 )
 _MACHINE = Schema(Field("file", str), Field("overrides", dict))

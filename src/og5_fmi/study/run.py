@@ -87,10 +87,13 @@ def _start_monolithic(prep: Prepared) -> tuple[ProcessPoolExecutor, dict[str, Fu
 
 def _run_case(prep: Prepared, name: str, bar: Progress) -> CaseResult:
     """The closed loop of one case (the configured motors with their drives, through the
-    mechanism FMU), and the open-loop kinematics and dynamics of its path."""
+    mechanism FMU; with ``[study] plant`` also around the ``Og5Plant`` FMU), and the
+    open-loop kinematics and dynamics of its path."""
     tr = prep.trajectories[name]
     f_tool = prep.f_tool.get(name, (0.0, 0.0, 0.0))
-    r = run_loop(loop_spec(prep, prep.motors, name), "fmu", fmu=FmuOptions(prep.fmu))
+    loop = loop_spec(prep, prep.motors, name)
+    r = run_loop(loop, "fmu", fmu=FmuOptions(prep.fmu))
+    plant = run_loop(replace(loop, coupling="plant"), "fmu") if prep.config.plant else None
     bar.done(f"{name}: co-simulation")
     s = tr.sample(n=REPORT_SAMPLES)
     joints = joint_motion(s, prep.machine.geometry)
@@ -102,7 +105,8 @@ def _run_case(prep: Prepared, name: str, bar: Progress) -> CaseResult:
     eb = energy_balance(tr, prep.machine, f_tool=f_open) if exact else None
     es = energy_series(tr, prep.machine, dyn.t) if exact else None
     bar.done(f"{name}: kinematics and dynamics")
-    return CaseResult(tr, r, joints, dyn, eb, energy_series=es)
+    return CaseResult(tr, r, joints, dyn, eb, energy_series=es, plant=plant,
+                      plant_error=None if plant is None else compare_runs(r, plant))
 
 
 def _configured_drives(prep: Prepared, elec_in: ElectricalInputs, margins: SizingMargins

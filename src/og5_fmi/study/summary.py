@@ -29,8 +29,9 @@ SCHEMA = "og5-fmi/summary/4"
 
 
 def compare_runs(cosim: CosimResult, mono: CosimResult) -> dict:
-    """Co-simulation against the monolithic reference, per joint: motor torque RMS
-    difference over the torque's peak [1] and max |tracking error difference| [m | rad]."""
+    """Co-simulation against another run of the same loop (the monolithic reference, the
+    drives around ``Og5Plant``), per joint: the RMS of the motor torque difference over the
+    other run's peak torque [1] and the max |tracking error difference| [m | rad]."""
     out: dict = {"torque_rms_diff_rel_peak": {}, "tracking_error_diff": {}}
     for i, j in enumerate(JOINTS):
         a, b = cosim.axis(i, "motor_torque"), mono.axis(i, "motor_torque")
@@ -145,6 +146,7 @@ def _case_summary(name: str, case: CaseResult, prep: Prepared,
                                 for c in cs},
         }
     info["cosim_vs_monolithic"] = case.monolithic_error
+    info["cosim_vs_plant"] = case.plant_error
     return info
 
 
@@ -212,8 +214,8 @@ def _selection_summary(selection: Mapping[str, LoopSelection], verification,
     return out
 
 
-def _monolithic_max(mono_err: Mapping[str, dict]) -> dict | None:
-    """The worst co-simulation error over the cases (None without a monolithic run)."""
+def _worst_difference(mono_err: Mapping[str, dict]) -> dict | None:
+    """The worst difference of :func:`compare_runs` over the cases (None without runs)."""
     if not mono_err:
         return None
     return {
@@ -253,6 +255,7 @@ def study_summary(prep: Prepared, cases: Mapping[str, CaseResult],
     (:func:`og5_fmi.study.electrical.electrical_summary`).
     """
     mono_err = {n: c.monolithic_error for n, c in cases.items() if c.monolithic_error}
+    plant_err = {n: c.plant_error for n, c in cases.items() if c.plant_error}
     return {
         "schema": SCHEMA,
         "generated_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
@@ -270,7 +273,8 @@ def study_summary(prep: Prepared, cases: Mapping[str, CaseResult],
         "axes": _axes_summary(axes, prep.config.reserve),
         "selection": _selection_summary(selection, verification, prep.config.reserve),
         "paper_choice": _paper_choice(prep, axes, drivers),
-        "cosim_vs_monolithic_max": _monolithic_max(mono_err),
+        "cosim_vs_monolithic_max": _worst_difference(mono_err),
+        "cosim_vs_plant_max": _worst_difference(plant_err),
         "selection_moves": moves,
         **(electrical or {}),
         "figures": figure_paths(cases, [role for role, axes in
