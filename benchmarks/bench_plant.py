@@ -11,7 +11,10 @@ into a temporary folder and prints, in one run:
 2. the round trip's error against the step size: the plant fed the inverse dynamics'
    efforts of traj1-phi90 (smooth law) from its start state, as held midpoint values
    (``effort_holds``) and as ramps with the step's mean and first moment (``effort_ramps``),
-   the largest joint position error over the cycle, prismatic [m] and wrist [rad].
+   the largest joint position error over the cycle, prismatic [m] and wrist [rad];
+3. the closed loop around the plant (``coupling="plant"``, issue #23 item 4), time per step
+   over the three paper cycles: the batch engine's C (1 thread) beside its lumped coupling,
+   and the FMU engine's Python loop over the Og5Plant FMU.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from common import fmu_c_host, machine_line  # noqa: E402
 from og5_fmi.analysis.kinematics import joint_motion  # noqa: E402
 from og5_fmi.analysis.params import load_machine  # noqa: E402
 from og5_fmi.analysis.trajectory import PAPER_CASES, SMOOTH, case_trajectory, paper_case  # noqa: E402
-from og5_fmi.cosim import BatchRun, run_batch  # noqa: E402
+from og5_fmi.cosim import BatchRun, ClosedLoop, FmuOptions, run_batch, run_loop  # noqa: E402
 from og5_fmi.fmi.instance import FmuInstance  # noqa: E402
 from og5_fmi.fmus.plant.inputs import effort_holds, effort_ramps  # noqa: E402
 from og5_fmi.fmus.plant.native import (  # noqa: E402
@@ -72,14 +75,26 @@ def host_step_us(tmp: Path, fmu: Path, rows: np.ndarray, params: dict, repeats: 
     return float(bench[1]) / 1e3
 
 
-def batch_step_us(machine, repeats: int) -> float:
+def batch_step_us(machine, repeats: int, coupling: str = "lumped") -> float:
     """run_batch's loop time per step of the three paper cycles (1 thread, median)."""
     trajs = [paper_case(c, law=SMOOTH) for c in PAPER_CASES]
     steps = sum(math.floor(t.duration / 1e-3 + 1e-9) + 1 for t in trajs)
     times = []
     for _ in range(repeats):
-        res = run_batch([BatchRun(t, machine) for t in trajs], threads=1)
+        res = run_batch([BatchRun(t, machine, coupling=coupling) for t in trajs], threads=1)
         times.append(sum(r.wall_time for r in res))
+    return float(np.median(times)) / steps * 1e6
+
+
+def fmu_plant_step_us(machine, fmu: Path, repeats: int) -> float:
+    """The FMU engine's plant loop over ``fmu``: time per step of the three paper cycles
+    (median; the loop's own wall time, set-up excluded)."""
+    trajs = [paper_case(c, law=SMOOTH) for c in PAPER_CASES]
+    steps = sum(math.floor(t.duration / 1e-3 + 1e-9) + 1 for t in trajs)
+    times = []
+    for _ in range(repeats):
+        times.append(sum(run_loop(ClosedLoop(t, machine, coupling="plant"), "fmu",
+                                  fmu=FmuOptions(fmu)).wall_time for t in trajs))
     return float(np.median(times)) / steps * 1e6
 
 
@@ -129,6 +144,13 @@ def main() -> None:
             ramp = round_trip_errors(fmu, traj, machine, h, effort_ramps)
             print(f"   | {h * 1e3:g} ms | {hold[0]:.2e} | {hold[1]:.2e} | {ramp[0]:.2e} | "
                   f"{ramp[1]:.2e} |")
+        print("\n3. the closed loop around the plant, time per step (three paper cycles):")
+        lumped = batch_step_us(machine, 5)
+        plant = batch_step_us(machine, 5, "plant")
+        fmu_us = fmu_plant_step_us(machine, fmu, 3)
+        print(f"   run_batch, lumped coupling:         {lumped:7.2f} us")
+        print(f"   run_batch, around the plant (C):    {plant:7.2f} us ({plant / lumped:.1f}x)")
+        print(f"   fmu engine over Og5Plant (Python):  {fmu_us:7.2f} us ({fmu_us / lumped:.0f}x)")
 
 
 if __name__ == "__main__":
