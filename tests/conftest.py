@@ -72,5 +72,5 @@ def stand_in_figures(monkeypatch):
     for name in REPORT_FIGURES:
         monkeypatch.setattr(f"og5_fmi.report.study.{name}", lambda *a, **k: None)
     monkeypatch.setattr("og5_fmi.report.study.save_figure", save)
-    monkeypatch.setattr(CosimResult, "plot", lambda self, path=None, title="": save(0, path))
+    monkeypatch.setattr(CosimResult, "plot", lambda self, path=None, title="", **_: save(0, path))
 

@@ -87,13 +87,16 @@ def _start_monolithic(prep: Prepared) -> tuple[ProcessPoolExecutor, dict[str, Fu
 
 def _run_case(prep: Prepared, name: str, bar: Progress) -> CaseResult:
     """The closed loop of one case (the configured motors with their drives, through the
-    mechanism FMU; with ``[study] plant`` also around the ``Og5Plant`` FMU), and the
-    open-loop kinematics and dynamics of its path."""
+    mechanism FMU; with ``[study] plant`` also around the plant: the batch engine's C of
+    ``Og5Plant``, or the FMU without a C compiler), and the open-loop kinematics and
+    dynamics of its path."""
     tr = prep.trajectories[name]
     f_tool = prep.f_tool.get(name, (0.0, 0.0, 0.0))
     loop = loop_spec(prep, prep.motors, name)
     r = run_loop(loop, "fmu", fmu=FmuOptions(prep.fmu))
-    plant = run_loop(replace(loop, coupling="plant"), "fmu") if prep.config.plant else None
+    # around the plant on the batch engine where it can (its C equals the Og5Plant FMU's
+    # run to ~1e-13, tests/test_plant_coupling.py, at a tenth of the time)
+    plant = run_loop(replace(loop, coupling="plant"), "auto") if prep.config.plant else None
     bar.done(f"{name}: co-simulation")
     s = tr.sample(n=REPORT_SAMPLES)
     joints = joint_motion(s, prep.machine.geometry)
