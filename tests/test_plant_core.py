@@ -1,7 +1,8 @@
 """The plant core (``og5_fmi.codegen.plant``, ``codegen/c/og5_plant_core.c``) in the batch
-library's translation unit: the library's sources compile at -Wall -Wextra -Werror without
-a name clash, and through ctypes the core's accelerations are numpy's and its RK4 step is
-the ``Og5Plant`` FMU's, drive inputs included."""
+library's translation unit (it compiles there without a name clash; the Og5Plant FMU's
+source tests compile the core at -Wall -Wextra without warnings): through ctypes the core's
+accelerations are numpy's and its RK4 step is the ``Og5Plant`` FMU's, drive inputs
+included."""
 
 import ctypes
 
@@ -11,7 +12,7 @@ import pytest
 from og5_fmi.analysis.dynamics import bias_efforts, mass_matrix, param_vector
 from og5_fmi.codegen import batch
 from og5_fmi.codegen.checks import GEOMETRY_PARAMETERS
-from og5_fmi.codegen.plant import CORE_SOURCE, IN_FIELDS, plant_core_sources
+from og5_fmi.codegen.plant import IN_FIELDS
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuInstance
 from og5_fmi.model.names import EFFORTS, JOINTS, TOOL_FORCE
@@ -30,8 +31,6 @@ def core(machine):
     """The batch library (the loop's translation unit includes the joint model and the
     core, og5_repr.c beside it; the Og5Plant FMU's source test compiles the core at -Wall
     -Wextra without warnings)."""
-    sources = batch.batch_library_sources()
-    assert CORE_SOURCE in sources and set(plant_core_sources()) <= set(sources)
     lib = batch.batch_library()
     lib.og5_plant_rk4.argtypes = [ctypes.POINTER(PlantIn), ctypes.c_double, ctypes.c_double,
                                   ctypes.c_int, ctypes.c_void_p, ctypes.c_char_p,
