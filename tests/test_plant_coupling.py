@@ -130,3 +130,21 @@ def test_options_the_plant_coupling_cannot_honour_are_refused(machine):
         run_loop(loop, "fmu", fmu=FmuOptions(compiled=True))
     with pytest.raises(Og5Error, match="'lumped', 'naive', 'plant'"):
         ClosedLoop(loop.trajectory, machine, coupling="around")
+
+
+def test_the_closed_loop_figure_shows_both_runs(paper_runs):
+    """With the plant run, the figure gains a row: the motor torque difference per axis
+    (the two runs' torque curves would hide each other); the tracking errors of both."""
+    lumped, plant = paper_runs["traj1-phi45"]
+    import matplotlib.pyplot as plt
+
+    fig, plain = lumped.plot(other=plant, other_label="plant"), lumped.plot()
+    assert len(fig.axes) == 8 and len(plain.axes) == 6
+    plt.close(plain)
+    diff = fig.axes[6].get_lines()  # row 4, prismatic: rho_1..3
+    assert [ln.get_label() for ln in diff] == ["rho_1", "rho_2", "rho_3"]
+    expected = lumped.axis(2, "motor_torque") - plant.axis(2, "motor_torque")
+    assert np.array_equal(diff[2].get_ydata(), expected) and np.abs(expected).max() > 0
+    assert [ln.get_label() for ln in fig.axes[1].get_lines()] == [
+        "theta_1", "theta_1 plant", "theta_2", "theta_2 plant"]
+    plt.close(fig)

@@ -156,26 +156,33 @@ class CosimResult:
     def plot(self, path: str | Path | None = None, title: str = "",
              other: CosimResult | None = None, other_label: str = ""):
         """Tracking errors, motor torques and motor speeds per axis against time; with
-        ``other`` (another run of the same loop, e.g. the drives around ``Og5Plant``) its
-        curves dashed in the same colours, labelled ``other_label``."""
+        ``other`` (another run of the same loop on the same steps, e.g. the drives around
+        ``Og5Plant``) its tracking errors dashed in the same colours, labelled
+        ``other_label``, and a fourth row: this run's motor torque minus ``other``'s (the
+        curves of two close runs would hide each other)."""
         from og5_fmi.plotting import pyplot, save_figure
 
         plt = pyplot()
-        fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
-        channels = ("error", "motor_torque", "motor_speed")
-        for col, sel, unit in ((0, range(3), ("m", "N.m")), (1, range(3, 5), ("rad", "N.m"))):
+        rows = 3 if other is None else 4
+        fig, axes = plt.subplots(rows, 2, figsize=(11, 2.8 * rows + 0.1), sharex=True)
+        for col, sel, unit in ((0, range(3), "m"), (1, range(3, 5), "rad")):
             for i in sel:
-                for row, ch in enumerate(channels):
-                    line, = axes[row, col].plot(self.t, self.axis(i, ch), label=JOINTS[i])
-                    if other is not None:
-                        axes[row, col].plot(other.t, other.axis(i, ch), "--", lw=1.0,
-                                            color=line.get_color(),
-                                            label=f"{JOINTS[i]} {other_label}".rstrip())
-            axes[0, col].set_ylabel(f"tracking error [{unit[0]}]")
+                line, = axes[0, col].plot(self.t, self.axis(i, "error"), label=JOINTS[i])
+                axes[1, col].plot(self.t, self.axis(i, "motor_torque"), label=JOINTS[i])
+                axes[2, col].plot(self.t, self.axis(i, "motor_speed"), label=JOINTS[i])
+                if other is not None:
+                    axes[0, col].plot(other.t, other.axis(i, "error"), "--", lw=1.0,
+                                      color=line.get_color(),
+                                      label=f"{JOINTS[i]} {other_label}".rstrip())
+                    axes[3, col].plot(self.t, self.axis(i, "motor_torque")
+                                      - other.axis(i, "motor_torque"), label=JOINTS[i])
+            axes[0, col].set_ylabel(f"tracking error [{unit}]")
             axes[1, col].set_ylabel("motor torque [N.m]")
             axes[2, col].set_ylabel("motor speed [rad/s]")
+            if other is not None:
+                axes[3, col].set_ylabel(f"torque minus {other_label or 'other'} [N.m]")
             axes[0, col].legend(fontsize=8)
-            axes[2, col].set_xlabel("time [s]")
+            axes[rows - 1, col].set_xlabel("time [s]")
         axes[0, 0].set_title("prismatic axes")
         axes[0, 1].set_title("wrist axes")
         for a in axes.ravel():

@@ -358,7 +358,8 @@ _PLANT_TEXT = (
     "(N^2 J_mt / kappa, N^2 b / kappa). Both integrate the same equations; they differ by "
     "the lumped coupling's explicit remainder (second order in the step) and the plant's "
     "RK4 and ramp (fourth order, and the lag's shape within a step). The closed-loop "
-    "figures draw the plant run dashed.")
+    "figures draw the plant run's tracking errors dashed and the motor torque difference "
+    "in a last row.")
 
 
 def _duty_cycles(summary: StudySummary) -> Section:

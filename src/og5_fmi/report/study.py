@@ -77,9 +77,9 @@ def _write_case(result: StudyResult, name: str, stage: Path) -> None:
                 _inside(stage, figs.dynamics))
     motors = ", ".join(plot_text(m) for m in sorted(set(case.cosim.motors)))
     title = f"{label}: closed loop ({motors})" + (
-        "; dashed: around Og5Plant" if case.plant is not None else "")
+        "; dashed and last row: around Og5Plant" if case.plant is not None else "")
     case.cosim.plot(_inside(stage, figs.closed_loop), title=title, other=case.plant,
-                    other_label="(plant)")
+                    other_label="plant")
 
 
 def _write_quadrants(result: StudyResult, stage: Path) -> None:
