@@ -148,3 +148,23 @@ def test_the_closed_loop_figure_shows_both_runs(paper_runs):
     assert [ln.get_label() for ln in fig.axes[1].get_lines()] == [
         "theta_1", "theta_1 plant", "theta_2", "theta_2 plant"]
     plt.close(fig)
+
+
+def test_og5_cosim_closes_the_loop_around_the_plant(tmp_path, capsys):
+    from og5_fmi.cli import COSIM_COUPLINGS, main
+    from og5_fmi.cosim import COUPLINGS
+
+    assert COSIM_COUPLINGS == COUPLINGS
+    out = tmp_path / "run.csv"
+    argv = ["cosim", "--case", "traj1-phi45", "--dt", "0.002", "--out", str(out)]
+    assert main([*argv, "--coupling", "plant"]) == 0
+    plant = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert main(argv) == 0  # over the first run's CSV (a file --out may exist)
+    lumped = np.loadtxt(out, delimiter=",", skiprows=1)
+    text = capsys.readouterr().out
+    assert text.count("max utilisation") == 2
+    assert plant.shape == lumped.shape and 0 < np.abs(plant - lumped).max()
+    torque = [1 + i * 10 + 6 for i in range(5)]  # the motor_torque columns
+    peak = np.abs(lumped[:, torque]).max(axis=0)
+    assert (np.sqrt(np.mean((plant[:, torque] - lumped[:, torque]) ** 2, axis=0))
+            < 0.01 * peak).all()

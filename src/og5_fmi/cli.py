@@ -26,7 +26,7 @@ from og5_fmi.analysis.trajectory import (
 from og5_fmi.errors import Og5Error
 
 # The commands import their library when run: `og5 -h` and `og5 table1` stay light.
-__all__ = ["build_parser", "main", "one_line"]
+__all__ = ["COSIM_COUPLINGS", "build_parser", "main", "one_line"]
 
 
 def _add_trajectory_args(ap: argparse.ArgumentParser) -> None:
@@ -286,7 +286,7 @@ def cmd_cosim(args) -> int:
                        radius=args.radius, speed=args.speed, law=args.law, accel=args.accel,
                        jerk=args.jerk, closed_loop_dt=args.dt, machine=args.params or "")
     try:
-        result = run_point(cfg)
+        result = run_point(cfg, coupling=args.coupling)
     except CosimError as exc:
         if args.out and exc.partial is not None:  # keep the rows up to the failure
             exc.partial.to_csv(args.out)
@@ -296,7 +296,7 @@ def cmd_cosim(args) -> int:
         print(f"wrote {args.out}")
     if args.plot:
         result.plot(args.plot, title=f"{args.case}: closed loop ({args.prismatic_motor}, "
-                                     f"{args.wrist_motor})")
+                                     f"{args.wrist_motor}; {args.coupling} coupling)")
         print(f"wrote {args.plot}")
     print(cosim_table(result, cfg))
     return 0
@@ -355,6 +355,11 @@ def _one_line_error(message: str):
     sys.exit(2)
 
 
+#: ``og5 cosim --coupling`` (og5_fmi.cosim.COUPLINGS, spelt out: importing og5_fmi.cosim
+#: would load fmpy for every og5 command; tests/test_plant_coupling.py checks they agree).
+COSIM_COUPLINGS = ("lumped", "naive", "plant")
+
+
 def add_cosim_parser(subparsers) -> argparse.ArgumentParser:
     """Add ``og5 cosim`` to an argparse subparsers object."""
     p = subparsers.add_parser(
@@ -386,11 +391,14 @@ def add_cosim_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--jerk", type=float, default=DEFAULT_JERK,
                    help=f"smooth law: [m/s3] ({DEFAULT_JERK:g})")
     p.add_argument("--dt", type=float, default=1e-3, help="communication step [s] (0.001)")
+    p.add_argument("--coupling", choices=COSIM_COUPLINGS, default="lumped",
+                   help="lumped (default: the sweep's), naive, or plant: the drives around "
+                        "the machine's forward dynamics (Og5Plant)")
     p.add_argument("--params", default=None, help="machine parameter TOML")
     p.add_argument("--out", default=None, metavar="run.csv",
                    help="time series CSV (the study's timeseries/<case>.csv columns)")
     p.add_argument("--plot", default=None, metavar="run.png", help="write the figure")
-    p.set_defaults(func=cmd_cosim)
+    p.set_defaults(func=cmd_cosim, out_is_file=True)
     return p
 
 
@@ -469,22 +477,26 @@ def one_line(exc: BaseException, limit: int = 2000) -> str:
 
 
 def _run(args) -> int:
-    """Run the command: output folders (``--out``, ``--dest``, ``--plot``'s) checked before
+    """Run the command: output folders (``--out``, ``--dest``, ``--plot``'s, the folder of
+    a file ``--out`` such as ``og5 cosim``'s CSV, which may exist already) checked before
     any work; a command with ``--out`` runs in a private temporary folder watched by a
     cleanup process (:func:`og5_fmi.outputs.run_scope`)."""
     from og5_fmi.outputs import check_output_folder, run_scope
 
     if getattr(args, "dest", None) is not None:
         check_output_folder(args.dest, "--dest")
-    if getattr(args, "plot", None) is not None:
-        if Path(args.plot).is_dir():
-            raise Og5Error(f"--plot {args.plot!r} is a folder, not a file")
-        check_output_folder(Path(args.plot).parent, "--plot's folder")
     out = getattr(args, "out", None)
+    out_file = out is not None and getattr(args, "out_is_file", False)  # og5 cosim's CSV
+    files = [("--plot", args.plot)] if getattr(args, "plot", None) is not None else []
+    for option, name in files + ([("--out", out)] if out_file else []):
+        if Path(name).is_dir():
+            raise Og5Error(f"{option} {name!r} is a folder, not a file")
+        check_output_folder(Path(name).parent, f"{option}'s folder")
     if out is None:
         return int(args.func(args) or 0)
-    check_output_folder(out)
-    with run_scope([out]):
+    if not out_file:
+        check_output_folder(out)
+    with run_scope([] if out_file else [out]):
         return int(args.func(args) or 0)
 
 

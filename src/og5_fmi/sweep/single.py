@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 from og5_fmi.cosim import CosimError, CosimResult, FmuOptions, run_loops
@@ -66,8 +67,10 @@ def point_config(case: str, prismatic_motor: str = "NX430 EAF",
                        closed_loop=True, **trajectory)
 
 
-def run_point(config: SweepConfig, point: int = 0) -> CosimResult:
-    """The closed loop of one point of a closed-loop sweep (``og5 cosim``).
+def run_point(config: SweepConfig, point: int = 0, coupling: str = "lumped") -> CosimResult:
+    """The closed loop of one point of a closed-loop sweep (``og5 cosim``), with the
+    sweep's lumped coupling or another of :data:`~og5_fmi.cosim.COUPLINGS` (``"plant"``:
+    the drives around ``Og5Plant``).
 
     Raises
     ------
@@ -75,11 +78,14 @@ def run_point(config: SweepConfig, point: int = 0) -> CosimResult:
         The point is not one of the sweep's, or a catalogue name is wrong.
     CosimError
         The loop diverged or an FMU failed (``.partial`` has the rows up to then).
+    Og5Error
+        An unknown coupling.
     """
     if not 0 <= int(point) < config.n_points:
         raise SweepError(f"point {point} is not in the sweep (0..{config.n_points - 1})")
     ctx = load_context(config.to_json())
-    r = run_loops([point_spec(ctx, point)], fmu=FmuOptions(ctx.fmu))[0]
+    loop = replace(point_spec(ctx, point), coupling=coupling)
+    r = run_loops([loop], fmu=None if coupling == "plant" else FmuOptions(ctx.fmu))[0]
     if isinstance(r, CosimError):
         raise r
     return r
