@@ -1,6 +1,7 @@
 """run_cosim's master loop in C around fmpy's raw FMI calls (cosim/compiled.py) equals the
 Python loop over the compiled stepper to the last bit, for every mechanism FMU."""
 
+import ctypes
 import math
 from dataclasses import replace
 
@@ -59,3 +60,22 @@ def test_c_loop_fmu_error_and_divergence_as_the_stepper_loop(monkeypatch, fmus3,
         stepper_loop(monkeypatch, tr, heavy, fmu_path=fmu, coupling="naive")
     assert str(fast.value) == str(ref.value)
     assert np.array_equal(values(fast.value.partial), values(ref.value.partial))
+
+
+def test_cc_may_carry_arguments(monkeypatch, tmp_path):
+    """``$CC`` is a command (``ccache gcc``, ``gcc -m64``): split as a shell would, its
+    arguments reach every compile; a missing program is no compiler."""
+    import shutil
+
+    from og5_fmi.codegen.compile import compile_shared, host_compiler
+
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    monkeypatch.setenv("CC", "gcc -DOG5_FROM_CC='1 + 1'")
+    assert host_compiler() == ["gcc", "-DOG5_FROM_CC=1 + 1"]
+    src = {"a.c": "#ifndef OG5_FROM_CC\n#error CC's arguments lost\n#endif\n"
+                  "int og5_from_cc(void) { return OG5_FROM_CC; }\n"}
+    lib = ctypes.CDLL(str(compile_shared(src, ["a.c"], tmp_path / "a.so")))
+    assert lib.og5_from_cc() == 2
+    monkeypatch.setenv("CC", "no-such-cc-og5 -O2")
+    assert host_compiler() is None

@@ -32,12 +32,11 @@ import ctypes
 import functools
 import hashlib
 import os
-import shutil
 import tempfile
 from pathlib import Path
 
 from og5_fmi.codegen.checks import GEOMETRY_PARAMETERS, constraints_header
-from og5_fmi.codegen.compile import compile_shared
+from og5_fmi.codegen.compile import compile_shared, host_compiler
 from og5_fmi.codegen.drive import drive_bank_c_source, drive_fmu_c_sources
 from og5_fmi.codegen.plant import CORE_SOURCE, plant_core_sources
 from og5_fmi.codegen.source import c_header, c_source, task_row_c_source
@@ -275,7 +274,7 @@ def _cache_dir() -> Path:
 def batch_library() -> ctypes.CDLL | None:
     """The batch library: loaded from the cache when built for the same sources
     (:func:`batch_library_key`), else built there; None without a C compiler."""
-    if shutil.which(os.environ.get("CC", "gcc")) is None:
+    if host_compiler() is None:
         return None
     path = _cache_dir() / f"og5_batch_{batch_library_key()}.so"
     if path.exists():

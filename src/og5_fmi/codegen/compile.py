@@ -9,6 +9,7 @@ import hashlib
 import json
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -22,7 +23,7 @@ from og5_fmi.model.dynamics import INPUT_NAMES, OUTPUT_NAMES
 from og5_fmi.paths import library_cache
 
 __all__ = ["COMPILE_FLAGS", "CROSS_TARGETS", "CModel", "CrossTarget", "SweepKernel", "WIN64",
-           "cached_library", "compile_shared", "compiled_object"]
+           "cached_library", "compile_shared", "compiled_object", "host_compiler"]
 
 
 @dataclass(frozen=True)
@@ -92,9 +93,10 @@ def compile_shared(sources: dict[str, str], c_files: list[str], out: Path,
         The compiler is not installed, or compiling failed (its messages included).
     """
     if target is None:
-        cc, flags = os.environ.get("CC", "gcc"), ("-fPIC",)
-        if shutil.which(cc) is None:
-            raise Og5Error(f"C compiler {cc!r} not found: the native FMU needs gcc (or $CC)")
+        cc, flags = host_compiler(), ("-fPIC",)
+        if cc is None:
+            raise Og5Error(f"C compiler {os.environ.get('CC', 'gcc')!r} not found: the native "
+                           "FMU needs gcc (or $CC)")
     else:
         cc, flags = target.compiler(), target.flags
         if cc is None:
@@ -106,7 +108,7 @@ def compile_shared(sources: dict[str, str], c_files: list[str], out: Path,
         objects = [compiled_object(cc, (*COMPILE_FLAGS, *flags, *extra_flags), sources, f, tmp)
                    for f in c_files]
         built = tmp / out.name
-        cmd = [cc, *COMPILE_FLAGS, *flags, "-shared", *extra_flags, "-o", str(built),
+        cmd = [*_argv(cc), *COMPILE_FLAGS, *flags, "-shared", *extra_flags, "-o", str(built),
                *map(str, objects), "-lm"]
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
@@ -114,6 +116,18 @@ def compile_shared(sources: dict[str, str], c_files: list[str], out: Path,
         out.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_bytes(out, built.read_bytes())
     return out
+
+
+def host_compiler() -> list[str] | None:
+    """The host C compiler's command: ``$CC`` split as a shell would (``"ccache gcc"``,
+    ``"gcc -m64"``; default ``gcc``), or None when its program is not installed."""
+    cmd = shlex.split(os.environ.get("CC", "gcc")) or ["gcc"]
+    return cmd if shutil.which(cmd[0]) is not None else None
+
+
+def _argv(cc: str | Sequence[str]) -> list[str]:
+    """A compiler given as one program (a cross-compiler's path) or as a command."""
+    return [cc] if isinstance(cc, str) else list(cc)
 
 
 #: The flags every C file is compiled with (the target's and the model's are added).
@@ -135,14 +149,15 @@ def _included(sources: dict[str, str], name: str) -> list[str]:
 
 
 @functools.cache
-def _compiler_identity(cc: str) -> str:
-    """The compiler's path and version line (a new compiler gives new objects)."""
-    res = subprocess.run([cc, "--version"], capture_output=True, text=True)
-    return f"{shutil.which(cc)}\n{res.stdout.splitlines()[0] if res.stdout else ''}"
+def _compiler_identity(argv: tuple[str, ...]) -> str:
+    """The compiler's command, path and version line (a new compiler gives new objects)."""
+    res = subprocess.run([*argv, "--version"], capture_output=True, text=True)
+    return (f"{list(argv)}\n{shutil.which(argv[0])}\n"
+            f"{res.stdout.splitlines()[0] if res.stdout else ''}")
 
 
-def compiled_object(cc: str, flags: Sequence[str], sources: dict[str, str], name: str,
-                    folder: Path) -> Path:
+def compiled_object(cc: str | Sequence[str], flags: Sequence[str], sources: dict[str, str],
+                    name: str, folder: Path) -> Path:
     """The object file of the C file ``name`` of ``sources`` (written in ``folder``),
     compiled with ``cc -c`` and ``flags``: from the user's cache
     (:func:`og5_fmi.paths.library_cache`, ``objects/``) when the same compiler, flags, file
@@ -154,7 +169,8 @@ def compiled_object(cc: str, flags: Sequence[str], sources: dict[str, str], name
     Og5Error
         Compiling failed (the compiler's messages included).
     """
-    h = hashlib.sha256(json.dumps([_compiler_identity(cc), list(flags), name]).encode())
+    h = hashlib.sha256(json.dumps([_compiler_identity(tuple(_argv(cc))), list(flags),
+                                   name]).encode())
     for f in _included(sources, name):
         h.update(f.encode() + b"\0" + sources[f].encode() + b"\0")
     key = h.hexdigest()[:32]
@@ -162,7 +178,7 @@ def compiled_object(cc: str, flags: Sequence[str], sources: dict[str, str], name
     if cached.is_file():
         return cached
     obj = folder / f"{Path(name).stem}.o"
-    cmd = [cc, *flags, "-c", str(folder / name), "-o", str(obj)]
+    cmd = [*_argv(cc), *flags, "-c", str(folder / name), "-o", str(obj)]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         raise Og5Error(f"compiling {name} failed:\n{' '.join(cmd)}\n{res.stderr}")
@@ -179,9 +195,9 @@ def cached_library(sources: dict[str, str], c_files: list[str], name: str,
     built once into :func:`og5_fmi.paths.library_cache` under the hash of its sources,
     flags and compiler and reused from there (an atomic write: processes building the
     same library at once are safe; nothing is left in the temporary folder)."""
-    cc = os.environ.get("CC", "gcc")
-    key = hashlib.sha256(json.dumps([cc, shutil.which(cc), sorted(sources.items()), c_files,
-                                     name, list(extra_flags)]).encode()).hexdigest()[:20]
+    cc = host_compiler() or [os.environ.get("CC", "gcc")]  # compile_shared says it is missing
+    key = hashlib.sha256(json.dumps([cc, shutil.which(cc[0]), sorted(sources.items()),
+                                     c_files, name, list(extra_flags)]).encode()).hexdigest()[:20]
     path = library_cache() / key / name
     if path.is_file():
         return path

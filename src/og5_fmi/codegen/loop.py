@@ -11,11 +11,9 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import os
-import shutil
 from pathlib import Path
 
-from og5_fmi.codegen.compile import cached_library, compile_shared
+from og5_fmi.codegen.compile import cached_library, compile_shared, host_compiler
 from og5_fmi.codegen.drive import drive_bank_c_source
 from og5_fmi.codegen.source import task_row_c_source
 
@@ -55,6 +53,6 @@ def build_loop_library(path: Path | None = None) -> ctypes.CDLL:
 def loop_library() -> ctypes.CDLL | None:
     """The loop library, loaded once per process from the library cache (built there on
     first use); None if no C compiler is available (``$CC`` or gcc)."""
-    if shutil.which(os.environ.get("CC", "gcc")) is None:
+    if host_compiler() is None:
         return None
     return build_loop_library()

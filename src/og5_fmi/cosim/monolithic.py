@@ -16,8 +16,6 @@ co-simulation's coupling scheme.
 
 from __future__ import annotations
 
-import os
-import shutil
 import time as _time
 from collections.abc import Sequence
 
@@ -26,7 +24,7 @@ from scipy.integrate import solve_ivp
 
 from og5_fmi.analysis.catalog import Catalog, Motor, load_catalog
 from og5_fmi.analysis.params import Machine
-from og5_fmi.codegen.compile import CModel
+from og5_fmi.codegen.compile import CModel, host_compiler
 from og5_fmi.codegen.loop import loop_library
 from og5_fmi.codegen.source import load_python_model
 from og5_fmi.cosim.result import CHANNELS, CosimResult, column_names, structured
@@ -149,7 +147,7 @@ def run_monolithic(trajectory, machine: Machine, motors: Sequence[Motor] | None 
     kappas = [m.kappa(0) for m in dm]
 
     if use_c is None:
-        use_c = shutil.which(os.environ.get("CC", "gcc")) is not None
+        use_c = host_compiler() is not None
     effort_terms = _effort_terms_factory(machine, tool0, use_c)
 
     tool_at = _tool_at(tools, s.t)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import functools
 import os
-import shutil
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
@@ -29,6 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from og5_fmi.analysis.params import Machine, load_machine
+from og5_fmi.codegen.compile import host_compiler
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi.pythonfmu_shim import inner_name, shim_platforms
 from og5_fmi.fmi.source_files import BUILD_STAMP, source_file, sources_digest
@@ -157,10 +157,9 @@ DEFAULT_MECHANISM = "Og5InverseDynamicsNative"
 def default_mechanism_fmu() -> Path:
     """:data:`DEFAULT_MECHANISM` from :func:`default_fmu`; where no C compiler can build it
     (``$CC`` or gcc missing), the pythonfmu export, with one line on stderr saying so."""
-    cc = os.environ.get("CC", "gcc")
-    if shutil.which(cc) is None and not (fmu_dir() / f"{DEFAULT_MECHANISM}.fmu").exists():
-        print(f"og5: no C compiler {cc!r}: the closed loops use the pythonfmu mechanism "
-              "Og5InverseDynamics.fmu", file=sys.stderr)
+    if host_compiler() is None and not (fmu_dir() / f"{DEFAULT_MECHANISM}.fmu").exists():
+        print(f"og5: no C compiler {os.environ.get('CC', 'gcc')!r}: the closed loops use "
+              "the pythonfmu mechanism Og5InverseDynamics.fmu", file=sys.stderr)
         return default_fmu("Og5InverseDynamics")
     return default_fmu(DEFAULT_MECHANISM)
 
