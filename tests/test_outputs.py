@@ -260,3 +260,62 @@ def test_a_file_another_set_owns_is_never_removed_as_stale(tmp_path):
     publish(_stage_files(out, {"reference.csv": "r2"}), out, ["reference.csv"],
             ".og5-manifest-system.json")  # the system set itself drops its SSP
     assert "og5_closed_loop.ssp" not in _folder(out)
+
+
+def _publish_set(out: Path, letter: str, n: int = 6) -> None:
+    """Stage and publish ``n`` files all reading ``letter`` (one run's set)."""
+    stage = make_stage(out, "t")
+    try:
+        names = [f"f{k}.txt" for k in range(n)]
+        for name in names:
+            (stage / name).write_text(letter * 200)
+        publish(stage, out, names)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def test_a_publish_waits_for_the_folders_lock(tmp_path):
+    import threading
+    import time
+
+    out = tmp_path / "out"
+    out.mkdir()
+    with outputs.folder_lock(out):
+        t = threading.Thread(target=_publish_set, args=(out, "A"))
+        t.start()
+        time.sleep(0.3)
+        assert t.is_alive() and not (out / "f0.txt").exists()  # waiting: nothing moved
+    t.join(10)
+    assert not t.is_alive() and (out / "f5.txt").read_text() == "A" * 200
+
+
+def test_two_runs_on_one_out_publish_one_after_the_other(tmp_path, monkeypatch):
+    """A run publishing while another one is half-way through its moves (A paused after
+    its first file) waits for it: the folder ends with B's whole set and manifest, not B's
+    first file among A's others (what the moves did before the folder's lock)."""
+    import threading
+
+    out = tmp_path / "out"
+    out.mkdir()
+    _publish_set(out, "0")
+    moved, resume = threading.Event(), threading.Event()
+    replace = os.replace
+
+    def paused(src, dst):
+        replace(src, dst)
+        if threading.current_thread().name == "A" and Path(dst).name == "f0.txt":
+            moved.set()
+            resume.wait(10)
+
+    monkeypatch.setattr(outputs.os, "replace", paused)
+    a = threading.Thread(target=_publish_set, args=(out, "A"), name="A")
+    b = threading.Thread(target=_publish_set, args=(out, "B"), name="B")
+    a.start()
+    assert moved.wait(10)
+    b.start()
+    b.join(0.3)
+    resume.set()
+    a.join(10)
+    b.join(10)
+    assert {(out / f"f{k}.txt").read_text() for k in range(6)} == {"B" * 200}
+    assert not list(out.glob(".og5-stage-*"))

@@ -16,6 +16,10 @@
   rolls them back (the previous set is restored byte for byte); a kill is rolled forward by
   :func:`recover`. A full disk inside :func:`staged` is one
   :class:`~og5_fmi.errors.DiskFullError` naming the folder and the space needed.
+* One publish at a time per folder: :func:`publish` and :func:`recover` hold an exclusive
+  lock on the output folder itself (``flock`` on its directory: no lock file, released
+  when a process dies however it dies), so two runs on one ``--out`` publish one after the
+  other and the folder holds the set of the one that published last, never a mix.
 * :func:`recover`: a stage left by a process that died (SIGKILL) is finished if it holds
   a manifest (the run had completed; its moves are replayed) and removed otherwise, so
   the folder holds either the old run or the new one, complete.
@@ -43,8 +47,8 @@ from og5_fmi.errors import DiskFullError, Og5Error
 from og5_fmi.files import atomic_write_text, disk_full_guard, is_disk_full
 from og5_fmi.processes import deferred_signals, process_alive
 
-__all__ = ["MANIFEST", "check_output_folder", "make_stage", "publish", "recover",
-           "run_scope", "staged"]
+__all__ = ["MANIFEST", "check_output_folder", "folder_lock", "make_stage", "publish",
+           "recover", "run_scope", "staged"]
 
 #: The file, in an output folder, listing the files of the run that wrote it (the default
 #: set's; another set, e.g. ``og5 system``'s, has its own ``.og5-manifest-<set>.json``).
@@ -302,6 +306,24 @@ def _prepare(stage: Path, out: Path, files: Sequence[str], manifest: str) -> lis
     return created
 
 
+@contextlib.contextmanager
+def folder_lock(out: Path) -> Iterator[None]:
+    """Hold the exclusive publish lock of the output folder ``out`` inside the block
+    (``flock`` on the directory, waiting for another holder; a no-op where the platform has
+    no ``fcntl``)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield
+        return
+    fd = os.open(out, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
 def _remove_folders(folders: Sequence[Path]) -> None:
     for p in reversed(folders):
         with contextlib.suppress(OSError):
@@ -344,6 +366,12 @@ def publish(stage: Path, out: Path, files: Sequence[str],
         raise Og5Error(f"cannot publish {bad[0]!r}: not a staged file inside the stage")
     if not _MANIFEST_NAME.fullmatch(manifest):
         raise Og5Error(f"cannot publish with the manifest {manifest!r}: not a manifest name")
+    with folder_lock(out):
+        return _publish(stage, out, files, manifest)
+
+
+def _publish(stage: Path, out: Path, files: Sequence[str], manifest: str) -> list[Path]:
+    """:func:`publish` under the folder's lock."""
     created = _prepare(stage, out, files, manifest)
     try:
         atomic_write_text(stage / MANIFEST, json.dumps({"files": list(files),
@@ -389,7 +417,15 @@ def recover(out: Path, pids: Iterable[int] | None = None) -> None:
     """Finish or remove the stages in ``out`` of processes that died (or of ``pids``):
     finished if the stage holds a manifest, removed otherwise."""
     pids = None if pids is None else set(pids)
-    for stage in sorted(Path(out).glob(f"{_STAGE}*")):
+    if not any(Path(out).glob(f"{_STAGE}*")):
+        return
+    with folder_lock(Path(out)):
+        _recover(Path(out), pids)
+
+
+def _recover(out: Path, pids: set[int] | None) -> None:
+    """:func:`recover` under the folder's lock."""
+    for stage in sorted(out.glob(f"{_STAGE}*")):
         pid = _stage_pid(stage)
         if pid is None or _kind(stage) != stat.S_IFDIR:  # a link is no stage: not followed
             continue
@@ -398,7 +434,7 @@ def recover(out: Path, pids: Iterable[int] | None = None) -> None:
             if doc is None:
                 shutil.rmtree(stage, ignore_errors=True)
             else:
-                _finish(stage, Path(out), *doc)
+                _finish(stage, out, *doc)
 
 
 @contextlib.contextmanager
