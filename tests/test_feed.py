@@ -201,6 +201,11 @@ def test_og5_feed_writes_its_three_files(tmp_path, fmus):
     assert (out / "feed.png").stat().st_size > 1000
     head = (out / "feed.csv").read_text().splitlines()[0]
     assert head == "t,p_x,p_y,p_z,v_x,v_y,v_z"
+    # one set, published together with its own manifest (beside a study's in one folder)
+    assert json.loads((out / ".og5-manifest-feed.json").read_text())["files"] == [
+        "feed.csv", "feed.png", "feed.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".og5-manifest-feed.json", "feed.csv", "feed.json", "feed.png"]
 
 
 def test_a_jerk_limit_smooths_the_profile(pinned, path):

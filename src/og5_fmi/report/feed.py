@@ -12,10 +12,11 @@ from typing import Any
 import numpy as np
 
 from og5_fmi.files import atomic_write_text
-from og5_fmi.outputs import check_output_folder
+from og5_fmi.outputs import check_output_folder, publish, staged
 from og5_fmi.plotting import pyplot, save_figure
 
-__all__ = ["active_segments", "feed_document", "feed_figure", "feed_lines", "write_feed"]
+__all__ = ["FEED_MANIFEST", "active_segments", "feed_document", "feed_figure", "feed_lines",
+           "write_feed"]
 
 
 def active_segments(s: np.ndarray, active: list[str]) -> list[dict[str, Any]]:
@@ -94,13 +95,19 @@ def feed_lines(doc: dict[str, Any], out: Path) -> list[str]:
             f"wrote {out}/feed.json, {out}/feed.csv, {out}/feed.png"]
 
 
+#: The manifest of ``og5 feed``'s set in its output folder (beside a study's or a system's).
+FEED_MANIFEST = ".og5-manifest-feed.json"
+
+
 def write_feed(result, out: str | Path) -> list[Path]:
     """Write ``feed.json``, ``feed.csv`` (the study's CSV tool-path columns) and
-    ``feed.png`` into ``out`` (each atomically); returns the paths."""
+    ``feed.png`` into ``out`` as one set: staged, then published together with its own
+    manifest (:data:`FEED_MANIFEST`; :func:`og5_fmi.outputs.publish`: a kill or an error
+    leaves the previous three files, never a mix); returns the paths."""
     out = check_output_folder(out, "output folder")
-    out.mkdir(parents=True, exist_ok=True)
     doc = feed_document(result)
-    paths = [atomic_write_text(out / "feed.csv", result.toolpath.csv_text()),
-             save_figure(feed_figure(result), out / "feed.png"),
-             atomic_write_text(out / "feed.json", json.dumps(doc, indent=2))]
-    return paths
+    with staged(out, "feed", FEED_MANIFEST, "the feed") as stage:
+        atomic_write_text(stage / "feed.csv", result.toolpath.csv_text())
+        save_figure(feed_figure(result), stage / "feed.png")
+        atomic_write_text(stage / "feed.json", json.dumps(doc, indent=2))
+        return publish(stage, out, ["feed.csv", "feed.png", "feed.json"], FEED_MANIFEST)
