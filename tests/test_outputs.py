@@ -183,6 +183,36 @@ def test_a_run_killed_during_the_moves_is_completed_from_its_manifest(tmp_path, 
     assert _folder(out) == new and not list(out.glob(".og5-stage-*"))
 
 
+def test_a_replay_lists_only_the_files_it_could_place(tmp_path, monkeypatch):
+    """A publish killed half-way, then a link put where one of its files goes: the replay
+    places the others (never writing through the link) and its manifest lists only them."""
+    out = tmp_path / "out"
+    new = {"a.csv": "new", "b.csv": "new", "report.md": "new"}
+    stage = _stage_files(out, new)
+    real, calls = os.replace, []
+
+    class Killed(BaseException):
+        pass
+
+    def replace(src, dst):
+        if Path(dst).parent == out:
+            calls.append(dst)
+            if len(calls) == 2:
+                raise Killed
+        real(src, dst)
+
+    monkeypatch.setattr(outputs.os, "replace", replace)
+    with pytest.raises(Killed):
+        publish(stage, out, list(new))
+    monkeypatch.setattr(outputs.os, "replace", real)
+    (tmp_path / "elsewhere").mkdir()
+    (out / "report.md").symlink_to(tmp_path / "elsewhere" / "report.md")
+    recover(out, pids=[os.getpid()])
+    assert json.loads((out / MANIFEST).read_text())["files"] == ["a.csv", "b.csv"]
+    assert (out / "b.csv").read_text() == "new" and (out / "report.md").is_symlink()
+    assert not (tmp_path / "elsewhere" / "report.md").exists()
+
+
 def test_stages_of_live_processes_are_left_alone(tmp_path):
     out = tmp_path / "out"
     stage = _stage_files(out, {"a": "1"})

@@ -235,8 +235,11 @@ def _finish(stage: Path, out: Path, files: Sequence[str], manifest: str = MANIFE
     """Move the staged ``files`` into ``out`` in order (each file replaced kept in the
     stage's :data:`_OLD`), move the previous set's files that are not among them there too,
     move the manifest last, remove the stage (idempotent: replaying it after an
-    interruption gives the same folder). No link in ``out`` is followed."""
+    interruption gives the same folder). No link in ``out`` is followed: a file whose
+    destination was taken since the publish checked it (a replay by :func:`recover`) stays
+    out, and out of the manifest."""
     old = stage / _OLD
+    moved = []
     for rel in files:
         if _plain_file(stage, rel) and _obstacle(out, rel) is None:
             dst = out / rel
@@ -244,6 +247,9 @@ def _finish(stage: Path, out: Path, files: Sequence[str], manifest: str = MANIFE
                 _back_up(dst, old / rel)
             dst.parent.mkdir(parents=True, exist_ok=True)
             os.replace(stage / rel, dst)
+            moved.append(rel)
+        elif _plain_file(out, rel) and not _plain_file(stage, rel):
+            moved.append(rel)  # a replay: moved before the interruption
     keep = set(files) | _other_sets(out, manifest)
     for rel in _manifest(out, manifest) or []:
         if rel not in keep and _plain_file(out, rel):
@@ -253,6 +259,9 @@ def _finish(stage: Path, out: Path, files: Sequence[str], manifest: str = MANIFE
                 with contextlib.suppress(OSError):  # a folder left empty by a stale case
                     (out / rel).parent.rmdir()
     if _plain_file(stage, MANIFEST):
+        if moved != list(files):  # a destination taken since (a replay): list what is there
+            atomic_write_text(stage / MANIFEST, json.dumps({"files": moved,
+                                                            "manifest": manifest}, indent=1))
         os.replace(stage / MANIFEST, out / manifest)
     shutil.rmtree(stage, ignore_errors=True)
 
