@@ -317,8 +317,8 @@ with LocalCluster(n_workers=1, processes=False, threads_per_worker=1, host="127.
 """
 
 
-def _cluster(*tls: str):
-    proc = subprocess.Popen([sys.executable, "-c", CLUSTER, *tls], stdin=subprocess.PIPE,
+def _cluster(*tls: str, script: str = CLUSTER):
+    proc = subprocess.Popen([sys.executable, "-c", script, *tls], stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         address = proc.stdout.readline().strip()
@@ -435,6 +435,15 @@ def test_unreachable_port_with_a_short_connect_timeout(reference, tmp_path, capf
     _refused(reference, tmp_path, capfd, plain_cluster,
              ["--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "0.5"],
              "no answer within 0.5 s (--connect-timeout)")
+
+
+def test_a_scheduler_without_workers_is_refused_in_one_line(reference, tmp_path, capfd,
+                                                            plain_cluster):
+    """It would take the chunks and never run them: waited for up to --connect-timeout."""
+    for address in _cluster(script=CLUSTER.replace("n_workers=1", "n_workers=0")):
+        _refused(reference, tmp_path, capfd, plain_cluster,
+                 ["--scheduler", address, "--connect-timeout", "1"],
+                 f"the Dask scheduler {address} has no workers: none joined within 1 s")
 
 
 def test_tls_address_on_a_plain_scheduler(reference, tmp_path, capfd, plain_cluster, tls):

@@ -132,16 +132,26 @@ def connect(address: str, security=None, timeout: float | None = None):
     SweepError
         ``address`` is not a scheduler address.
     ClusterError
-        No connection (exit status 2): the message says why (timeout, TLS, refused).
+        No connection, or no worker joined within ``timeout`` (exit status 2): the message
+        says why (timeout, TLS, refused, no workers).
     """
     from distributed import Client
 
     check_address(address)
     timeout = check_timeout(timeout)
     try:
-        return Client(address, security=security, timeout=timeout)
+        client = Client(address, security=security, timeout=timeout)
     except Exception as exc:  # OSError, TimeoutError, ValueError, TypeError, SSL errors
         raise ClusterError(_why_not_connected(address, exc, timeout), exit_status=2) from None
+    try:  # a scheduler without workers would take the chunks and never run them
+        client.wait_for_workers(1, timeout=timeout)
+    except Exception:  # TimeoutError (distributed's or asyncio's), a connection lost
+        with contextlib.suppress(Exception):
+            client.close(timeout=5)
+        raise ClusterError(f"the Dask scheduler {address} has no workers: none joined within "
+                           f"{timeout:g} s (--connect-timeout); start one with `dask worker "
+                           f"{address}`", exit_status=2) from None
+    return client
 
 
 def _span(points: Sequence[int]) -> str:
