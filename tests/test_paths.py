@@ -138,3 +138,32 @@ def test_sources_digest_follows_the_sources(monkeypatch, tmp_path):
 def test_default_fmu_unknown_name():
     with pytest.raises(Og5Error, match="unknown FMU 'Og5Nope'"):
         fmubuild.default_fmu("Og5Nope")
+
+
+def test_cache_entries_in_use_stay_and_old_ones_of_their_kind_go(tmp_path):
+    """A cache entry found is marked used; building a new one removes the entries of its
+    kind beside it that nothing built or used for CACHE_MAX_AGE, and nothing else."""
+    import os
+    import time
+
+    from og5_fmi.paths import CACHE_MAX_AGE, cache_entry
+
+    lib = tmp_path / "lib"
+    (lib / "objects").mkdir(parents=True)
+    old = time.time() - CACHE_MAX_AGE - 60
+    files = {n: lib / "objects" / n for n in ("a-1.o", "b-2.o", "keep.c", "in_use-3.o")}
+    for f in files.values():
+        f.write_bytes(b"x")
+        os.utime(f, (old, old))
+    stale_lib, other = lib / ("ab" * 10), lib / "closed_loop"
+    stale_lib.mkdir()
+    other.mkdir()
+    for d in (stale_lib, other, lib / "objects"):
+        os.utime(d, (old, old))
+    assert cache_entry(files["in_use-3.o"])  # found: used now
+    assert not cache_entry(lib / "objects" / "new-4.o")  # to build: the old .o files go
+    assert sorted(p.name for p in (lib / "objects").iterdir()) == ["in_use-3.o", "keep.c"]
+    assert not cache_entry(lib / ("cd" * 10))  # a library folder: old hex folders go
+    assert sorted(p.name for p in lib.iterdir()) == ["closed_loop", "objects"]
+    fresh = lib / "objects" / "in_use-3.o"
+    assert time.time() - fresh.stat().st_mtime < 60

@@ -18,8 +18,9 @@ from pathlib import Path
 
 from og5_fmi.errors import Og5Error
 
-__all__ = ["FMU_DIR_ENV", "FMU_SOURCES_PACKAGE", "checkout_root", "fmu_dir",
-           "fmu_source_dir", "library_cache", "package_file", "resource_path"]
+__all__ = ["CACHE_MAX_AGE", "FMU_DIR_ENV", "FMU_SOURCES_PACKAGE", "cache_entry",
+           "checkout_root", "fmu_dir", "fmu_source_dir", "library_cache", "package_file",
+           "resource_path"]
 
 #: Environment variable overriding :func:`fmu_dir`.
 FMU_DIR_ENV = "OG5_MODELS"
@@ -102,8 +103,60 @@ def library_cache() -> Path:
     """Folder of the compiled helper libraries (loop library, C model, sweep kernel), each
     in a subfolder named by the hash of its sources, flags and compiler:
     ``$XDG_CACHE_HOME/og5-fmi/lib`` (``~/.cache/og5-fmi/lib``). Shared between runs and
-    processes, so no run leaves compiled libraries in the temporary folder."""
+    processes, so no run leaves compiled libraries in the temporary folder; an entry
+    unused for :data:`CACHE_MAX_AGE` goes when a new one is built beside it
+    (:func:`cache_entry`)."""
     return _user_cache("lib")
+
+
+#: A cache entry neither built nor used for this long is removed [s] (:func:`cache_entry`).
+CACHE_MAX_AGE = 30 * 86400.0
+
+
+def cache_entry(path: Path, max_age: float = CACHE_MAX_AGE) -> bool:
+    """Whether the cache entry ``path`` exists: a file named ``<what>-<key>.<suffix>`` or a
+    folder named by its hex key, in one of og5's cache folders. If it does, it is marked
+    used now (its time stamp); else the entries of its kind beside it (the same suffix, or
+    hex-named folders of the same length) neither built nor used for ``max_age`` seconds
+    are removed, so that the entries of earlier sources and versions do not pile up. The
+    caller builds a missing entry."""
+    import shutil
+    import time
+
+    try:
+        os.utime(path)
+        return True
+    except FileNotFoundError:
+        pass
+    except OSError:  # read-only cache: the entry is there
+        return path.exists()
+    old = time.time() - max_age
+    try:
+        entries = list(path.parent.iterdir())
+    except OSError:
+        return False
+    for entry in entries:
+        try:
+            if entry.lstat().st_mtime >= old or not _same_kind(entry, path):
+                continue
+            if entry.is_dir():
+                shutil.rmtree(entry, ignore_errors=True)
+            else:
+                entry.unlink()
+        except OSError:  # gone already, or not ours to remove
+            continue
+    return False
+
+
+def _same_kind(entry: Path, path: Path) -> bool:
+    """Whether ``entry`` is a cache entry of ``path``'s kind (not a link, not hidden)."""
+    if entry.is_symlink() or entry.name.startswith("."):
+        return False
+    if path.suffix:
+        return entry.suffix == path.suffix and entry.is_file()
+    hexdigits = set("0123456789abcdef")
+    return (entry.is_dir() and len(entry.name) == len(path.name)
+            and set(entry.name) <= hexdigits)
 
 
 def fmu_dir() -> Path:

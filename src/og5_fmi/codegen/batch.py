@@ -42,7 +42,7 @@ from og5_fmi.codegen.plant import CORE_SOURCE, plant_core_sources
 from og5_fmi.codegen.source import c_header, c_source, task_row_c_source
 from og5_fmi.model.drive import STEP_RESULTS, TORQUE_OUTPUTS
 from og5_fmi.model.dynamics import OUTPUT_NAMES, PARAM_NAMES
-from og5_fmi.paths import fmu_source_dir
+from og5_fmi.paths import cache_entry, fmu_source_dir
 
 __all__ = ["BATCH_FLAGS", "COMPILED", "COUPLING_EFFORTS", "COUPLING_PLANT", "LOOP_SOURCE",
            "MESSAGE_SIZE", "RUN_FIELDS", "STATUS_DIVERGED", "STATUS_DONE", "STATUS_INPUTS",
@@ -277,6 +277,6 @@ def batch_library() -> ctypes.CDLL | None:
     if host_compiler() is None:
         return None
     path = _cache_dir() / f"og5_batch_{batch_library_key()}.so"
-    if path.exists():
+    if cache_entry(path):
         return _load(path)
     return build_batch_library(path)  # atomic write: concurrent builders do not clash

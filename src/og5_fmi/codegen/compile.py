@@ -20,7 +20,7 @@ from pathlib import Path
 from og5_fmi.errors import Og5Error
 from og5_fmi.files import atomic_write_bytes
 from og5_fmi.model.dynamics import INPUT_NAMES, OUTPUT_NAMES
-from og5_fmi.paths import library_cache
+from og5_fmi.paths import cache_entry, library_cache
 
 __all__ = ["COMPILE_FLAGS", "CROSS_TARGETS", "CModel", "CrossTarget", "SweepKernel", "WIN64",
            "cached_library", "compile_shared", "compiled_object", "host_compiler"]
@@ -175,7 +175,7 @@ def compiled_object(cc: str | Sequence[str], flags: Sequence[str], sources: dict
         h.update(f.encode() + b"\0" + sources[f].encode() + b"\0")
     key = h.hexdigest()[:32]
     cached = library_cache() / "objects" / f"{Path(name).stem}-{key}.o"
-    if cached.is_file():
+    if cache_entry(cached):
         return cached
     obj = folder / f"{Path(name).stem}.o"
     cmd = [*_argv(cc), *flags, "-c", str(folder / name), "-o", str(obj)]
@@ -199,7 +199,7 @@ def cached_library(sources: dict[str, str], c_files: list[str], name: str,
     key = hashlib.sha256(json.dumps([cc, shutil.which(cc[0]), sorted(sources.items()),
                                      c_files, name, list(extra_flags)]).encode()).hexdigest()[:20]
     path = library_cache() / key / name
-    if path.is_file():
+    if cache_entry(path.parent) and path.is_file():
         return path
     try:
         return compile_shared(sources, c_files, path, extra_flags)

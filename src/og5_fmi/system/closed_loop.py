@@ -53,7 +53,7 @@ from og5_fmi.fmus.closed_loop.native import closed_loop_spec
 from og5_fmi.fmus.closed_loop.values import closed_loop_values
 from og5_fmi.fmus.drive.values import fmu_parameters
 from og5_fmi.model.names import JOINTS
-from og5_fmi.paths import library_cache
+from og5_fmi.paths import cache_entry, library_cache
 from og5_fmi.system.package import with_units, write_ssp
 from og5_fmi.system.reference import REFERENCE_NAME
 from og5_fmi.system.ssd import (
@@ -273,7 +273,7 @@ def closed_loop_fmu(dest: str | Path, trajectory, machine: Machine, motors: Sequ
     params, inputs = closed_loop_values(trajectory, machine, motors, dt, catalog)
     spec = closed_loop_spec(params, inputs, float(trajectory.duration))
     cached = library_cache() / "closed_loop" / f"{CLOSED_LOOP_FMU[:-4]}-{_fmu_key(spec)}.fmu"
-    if not cached.is_file():
+    if not cache_entry(cached):
         with tempfile.TemporaryDirectory(prefix="og5-closed-loop-") as tmp:
             built = build_native_fmu(spec, Path(tmp))
             cached.parent.mkdir(parents=True, exist_ok=True)

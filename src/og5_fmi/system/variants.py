@@ -28,7 +28,7 @@ from pathlib import Path
 from og5_fmi.analysis.params import Machine
 from og5_fmi.files import atomic_write_bytes
 from og5_fmi.fmi.native import NativeSpec, build_native_fmu
-from og5_fmi.paths import library_cache
+from og5_fmi.paths import cache_entry, library_cache
 from og5_fmi.system.ssd import SystemDefinitionError
 from og5_fmi.version import __version__
 
@@ -162,7 +162,7 @@ def build_variant(base_name: str, base: str | Path, values: Mapping[str, float],
         shutil.copyfile(base, dest)
         return dest
     cached = _cached(base_name, base, values)
-    if not cached.is_file():  # built once per base FMU and values, shared between runs
+    if not cache_entry(cached):  # built once per base FMU and values, shared between runs
         spec = VARIANT_SPECS[base_name](machine, values)
         with tempfile.TemporaryDirectory(prefix="og5-variant-") as tmp:
             built = build_native_fmu(spec, Path(tmp))
