@@ -151,7 +151,9 @@ def test_cache_entries_in_use_stay_and_old_ones_of_their_kind_go(tmp_path):
     lib = tmp_path / "lib"
     (lib / "objects").mkdir(parents=True)
     old = time.time() - CACHE_MAX_AGE - 60
-    files = {n: lib / "objects" / n for n in ("a-1.o", "b-2.o", "keep.c", "in_use-3.o")}
+    key = "0123456789abcdef"
+    files = {n: lib / "objects" / n for n in (f"new-{key}1.o", f"new-{key}2.o", "new-3.o",
+                                              "keep.c", f"other-{key}.o", f"in_use-{key}.o")}
     for f in files.values():
         f.write_bytes(b"x")
         os.utime(f, (old, old))
@@ -160,10 +162,11 @@ def test_cache_entries_in_use_stay_and_old_ones_of_their_kind_go(tmp_path):
     other.mkdir()
     for d in (stale_lib, other, lib / "objects"):
         os.utime(d, (old, old))
-    assert cache_entry(files["in_use-3.o"])  # found: used now
-    assert not cache_entry(lib / "objects" / "new-4.o")  # to build: the old .o files go
-    assert sorted(p.name for p in (lib / "objects").iterdir()) == ["in_use-3.o", "keep.c"]
+    assert cache_entry(files[f"in_use-{key}.o"])  # found: used now
+    assert not cache_entry(lib / "objects" / f"new-{key}4.o")  # to build: old new-*.o go
+    assert sorted(p.name for p in (lib / "objects").iterdir()) == [
+        f"in_use-{key}.o", "keep.c", "new-3.o", f"other-{key}.o"]
     assert not cache_entry(lib / ("cd" * 10))  # a library folder: old hex folders go
     assert sorted(p.name for p in lib.iterdir()) == ["closed_loop", "objects"]
-    fresh = lib / "objects" / "in_use-3.o"
+    fresh = lib / "objects" / f"in_use-{key}.o"
     assert time.time() - fresh.stat().st_mtime < 60

@@ -168,3 +168,15 @@ def test_og5_cosim_closes_the_loop_around_the_plant(tmp_path, capsys):
     peak = np.abs(lumped[:, torque]).max(axis=0)
     assert (np.sqrt(np.mean((plant[:, torque] - lumped[:, torque]) ** 2, axis=0))
             < 0.01 * peak).all()
+
+
+def test_a_study_without_a_c_compiler_skips_the_plant_run(machine, monkeypatch, capsys):
+    """Without gcc nothing can build Og5Plant or the batch library: the study's comparison
+    is skipped with one line, the rest of the study goes on (pythonfmu mechanism)."""
+    import og5_fmi.study.run as study_run
+
+    loop = ClosedLoop(paper_case("traj1-phi45", law=SMOOTH), machine)
+    monkeypatch.setattr(study_run, "host_compiler", lambda: None)
+    assert study_run._plant_run(loop) is None
+    assert capsys.readouterr().err == ("og5: no C compiler: the study skips the closed loop "
+                                       "around Og5Plant ([study] plant)\n")

@@ -319,7 +319,7 @@ def _prepare(stage: Path, out: Path, files: Sequence[str], manifest: str) -> lis
 def folder_lock(out: Path) -> Iterator[None]:
     """Hold the exclusive publish lock of the output folder ``out`` inside the block
     (``flock`` on the directory, waiting for another holder; a no-op where the platform has
-    no ``fcntl``)."""
+    no ``fcntl`` or the file system cannot lock a folder, e.g. NFS)."""
     try:
         import fcntl
     except ImportError:  # not POSIX: no lock
@@ -327,7 +327,10 @@ def folder_lock(out: Path) -> Iterator[None]:
         return
     fd = os.open(out, os.O_RDONLY)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:  # a file system without flock on folders (NFS: EBADF, ENOLCK)
+            pass
         yield
     finally:
         os.close(fd)  # releases the lock

@@ -13,6 +13,7 @@ The built FMUs are outputs, not package data; :func:`fmu_dir` is their default f
 from __future__ import annotations
 
 import os
+import re
 from importlib.resources import files
 from pathlib import Path
 
@@ -114,12 +115,12 @@ CACHE_MAX_AGE = 30 * 86400.0
 
 
 def cache_entry(path: Path, max_age: float = CACHE_MAX_AGE) -> bool:
-    """Whether the cache entry ``path`` exists: a file named ``<what>-<key>.<suffix>`` or a
-    folder named by its hex key, in one of og5's cache folders. If it does, it is marked
-    used now (its time stamp); else the entries of its kind beside it (the same suffix, or
-    hex-named folders of the same length) neither built nor used for ``max_age`` seconds
-    are removed, so that the entries of earlier sources and versions do not pile up. The
-    caller builds a missing entry."""
+    """Whether the cache entry ``path`` exists: a file named ``<what>-<key>.<suffix>`` (or
+    ``<what>_<key>``) or a folder named by its hex key, in one of og5's cache folders. If
+    it does, it is marked used now (its time stamp); else the entries of its kind beside it
+    (the same name up to the key and suffix, or hex-named folders of the same length)
+    neither built nor used for ``max_age`` seconds are removed, so that the entries of
+    earlier sources and versions do not pile up. The caller builds a missing entry."""
     import shutil
     import time
 
@@ -149,14 +150,21 @@ def cache_entry(path: Path, max_age: float = CACHE_MAX_AGE) -> bool:
 
 
 def _same_kind(entry: Path, path: Path) -> bool:
-    """Whether ``entry`` is a cache entry of ``path``'s kind (not a link, not hidden)."""
+    """Whether ``entry`` is a cache entry of ``path``'s kind: a file named as it is up to its
+    hex key (``og5_model-<key>.o``, ``og5_batch_<key>.so``, ``Og5Drive_rho_1-<key>.fmu``),
+    or a folder named by a hex key of the same length; never a link or a hidden name."""
     if entry.is_symlink() or entry.name.startswith("."):
         return False
     if path.suffix:
-        return entry.suffix == path.suffix and entry.is_file()
-    hexdigits = set("0123456789abcdef")
+        kind, key = _KEYED.fullmatch(path.stem), _KEYED.fullmatch(entry.stem)
+        return (kind is not None and key is not None and key[1] == kind[1]
+                and entry.suffix == path.suffix and entry.is_file())
     return (entry.is_dir() and len(entry.name) == len(path.name)
-            and set(entry.name) <= hexdigits)
+            and set(entry.name) <= set("0123456789abcdef"))
+
+
+#: ``<what><separator><hex key>``: a keyed cache file's stem (group 1: what and separator).
+_KEYED = re.compile(r"(.+[-_])[0-9a-f]{12,}")
 
 
 def fmu_dir() -> Path:

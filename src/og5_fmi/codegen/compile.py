@@ -120,8 +120,17 @@ def compile_shared(sources: dict[str, str], c_files: list[str], out: Path,
 
 def host_compiler() -> list[str] | None:
     """The host C compiler's command: ``$CC`` split as a shell would (``"ccache gcc"``,
-    ``"gcc -m64"``; default ``gcc``), or None when its program is not installed."""
-    cmd = shlex.split(os.environ.get("CC", "gcc")) or ["gcc"]
+    ``"gcc -m64"``; default ``gcc``), or None when its program is not installed.
+
+    Raises
+    ------
+    Og5Error
+        ``$CC`` cannot be split (an unbalanced quote).
+    """
+    try:
+        cmd = shlex.split(os.environ.get("CC", "gcc")) or ["gcc"]
+    except ValueError as exc:  # an unbalanced quote
+        raise Og5Error(f"$CC {os.environ['CC']!r} is not a command ({exc})") from None
     return cmd if shutil.which(cmd[0]) is not None else None
 
 

@@ -66,12 +66,11 @@ from og5_fmi.cosim.compiled import RunStruct, fill_run, fmu_loop, sync_drives
 from og5_fmi.cosim.plant_loop import run_plant_loop
 from og5_fmi.cosim.result import (
     CHANNELS,
-    CosimError,
     CosimResult,
     column_names,
     divergence_error,
+    fmu_failure,
     structured,
-    variable_in,
 )
 from og5_fmi.cosim.sources import (
     ArraySource,
@@ -265,7 +264,7 @@ def run_fmu_loop(loop: ClosedLoop, options: FmuOptions | None = None,
         wall = _time.perf_counter() - t0
     except FmuCallError as exc:
         k_done = getattr(exc, "k_done", k_done)
-        raise _fmu_failure(exc, k_done * dt, buf[:k_done], cols) from None
+        raise fmu_failure(exc, k_done * dt, buf[:k_done], cols) from None
     finally:
         mech.free()
         src.free()
@@ -323,16 +322,6 @@ def _start(src, mech: FmuInstance, L: float, f_tool: Sequence[float]):
     mech.set_real(mech.refs(_INPUTS), task_row(q0, zero, zero, L, f_tool))
     y0 = mech.get_real(mech.refs(_OUTPUTS))
     return q0, tuple(y0[i] for i in _M_IDX), [y0[i] for i in _Q_IDX]
-
-
-def _fmu_failure(exc: FmuCallError, t_fail: float, rows: np.ndarray, cols) -> CosimError:
-    """The :class:`CosimError` of an FMU call that failed at ``t_fail`` [s]."""
-    msg = exc.log[-1].message if exc.log else str(exc)
-    errors = [r.message for r in exc.log if r.status == "Error"]
-    msg = errors[-1] if errors else msg
-    return CosimError(f"{exc.fmu} failed at t = {t_fail:.6g} s ({exc.call} returned "
-                      f"{exc.status}): {msg}", t_fail, exc.fmu, variable_in(msg),
-                      CosimResult(structured(rows, cols)))
 
 
 def _efforts(stepper: Stepper, mech: FmuInstance, io: tuple) -> list[float]:

@@ -24,8 +24,14 @@ its moment-matched ramp. Per communication point t_k:
    efficiency factor and voltage clip) and returns the ramp, ``J``, ``B`` and ``T_(k+1)``;
 3. the plant steps over [t_k, t_k + dt] under them.
 
-:func:`plant_start` and :func:`plant_row` are the set-up and step 1, shared with the batch
-engine's C loop (the same quantities, tests: equal to 1e-9 of each column's peak).
+:func:`plant_start` (the drive terms at rest) is shared with the batch engine, whose C loop
+(``og5_plant_one`` in ``codegen/c/og5_batch_loop.c``) computes the same quantities in the
+same order; the two solve step 1 differently (numpy's LU here, the plant core's Cholesky
+there), so they agree to rounding (tests: within 1e-12 of each column's peak, measured
+5e-14). Row k takes ``h`` from the plant's state as the plant FMU gives it, under the tool
+force of the step just taken (the FMU has no direct feedthrough); with a tool-force
+profile, row k's ``load_effort`` and the remainder the drives sample lag the profile by a
+step, where the lumped coupling's use its row k.
 """
 
 from __future__ import annotations
@@ -45,8 +51,8 @@ from og5_fmi.cosim.result import (
     CosimResult,
     column_names,
     divergence_error,
+    fmu_failure,
     structured,
-    variable_in,
 )
 from og5_fmi.cosim.sources import (
     ArraySource,
@@ -171,14 +177,15 @@ def run_plant_loop(loop: ClosedLoop, options: FmuOptions | None = None,
         src = FmuSource(traj_fmu, trajectory_fmu_parameters(loop.trajectory), L)
     else:
         src = ArraySource(loop.trajectory, times, machine.geometry)
-    tool0, tools = tool_rows(loop.f_tool, n)
-    q0 = joint_reference(src.get(0), L)[0]
-    start = (contract.default_parameters(machine) | dict(zip(TOOL_FORCE, tool0, strict=True))
-             | {f"{j}_start": q for j, q in zip(JOINTS, q0, strict=True)})
     cols = column_names()
     buf = np.zeros((n, len(cols)))
     plant = None
     try:
+        tool0, tools = tool_rows(loop.f_tool, n)
+        q0 = joint_reference(src.get(0), L)[0]
+        start = (contract.default_parameters(machine)
+                 | dict(zip(TOOL_FORCE, tool0, strict=True))
+                 | {f"{j}_start": q for j, q in zip(JOINTS, q0, strict=True)})
         plant = FmuInstance(path, "plant", start_values=start)
         _, M0, h0 = _read(plant)
         lumped = tuple(float(M0[i, i]) for i in range(5))
@@ -189,7 +196,8 @@ def run_plant_loop(loop: ClosedLoop, options: FmuOptions | None = None,
         _loop(plant, src, axes, loop, tools, buf, progress)
         wall = _time.perf_counter() - t0
     except FmuCallError as exc:
-        raise _failure(exc, dt, buf, cols) from None
+        k_done = int(getattr(exc, "k_done", 0))
+        raise fmu_failure(exc, k_done * dt, buf[:k_done], cols) from None
     except _Diverged as exc:
         raise exc.error from None
     finally:
@@ -305,14 +313,3 @@ def _drive_inputs(fn, consts, state, refs, x, F, ddq, terms: DriveTerms, u) -> N
         u[10 + i], u[15 + i] = r[_I["inertia"]], r[_I["damping"]]
         terms.gain[i] = c.n / r[_I["kappa"]]
         terms.inertia[i], terms.damping[i] = u[10 + i], u[15 + i]
-
-
-def _failure(exc: FmuCallError, dt: float, buf: np.ndarray, cols) -> CosimError:
-    """The :class:`CosimError` of a plant call that failed after ``exc.k_done`` steps."""
-    k_done = int(getattr(exc, "k_done", 0))
-    errors = [r.message for r in exc.log if r.status == "Error"]
-    msg = errors[-1] if errors else str(exc)
-    t_fail = k_done * dt
-    return CosimError(f"{exc.fmu} failed at t = {t_fail:.6g} s ({exc.call} returned "
-                      f"{exc.status}): {msg}", t_fail, exc.fmu, variable_in(msg),
-                      CosimResult(structured(buf[:k_done], cols)))

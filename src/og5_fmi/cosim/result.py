@@ -16,7 +16,7 @@ from og5_fmi.fmi import contract
 from og5_fmi.model.names import JOINTS
 
 __all__ = ["CHANNELS", "CosimError", "CosimResult", "column_names", "divergence_error",
-           "structured", "variable_in"]
+           "fmu_failure", "structured", "variable_in"]
 
 #: Per-axis result channels, in column order.
 CHANNELS = ("ref", "actual", "error", "dq", "ddq", "motor_speed", "motor_torque", "current",
@@ -65,6 +65,17 @@ def divergence_error(t: float, joint: int, error: float, limit: float, coupling:
     return CosimError(f"co-simulation diverged at t = {t:.6g} s: |{JOINTS[joint]} error| = "
                       f"{abs(error):.3g} > {limit} ({coupling} coupling)",
                       t, "master", JOINTS[joint], partial)
+
+
+def fmu_failure(exc, t_fail: float, rows: np.ndarray, cols: list[str]) -> CosimError:
+    """The :class:`CosimError` of an FMU call that failed at ``t_fail`` [s]
+    (:class:`~og5_fmi.fmi.instance.FmuCallError` ``exc``: its last error log line names
+    what went wrong), with the ``rows`` done as its partial result."""
+    errors = [r.message for r in exc.log if r.status == "Error"]
+    msg = errors[-1] if errors else (exc.log[-1].message if exc.log else str(exc))
+    return CosimError(f"{exc.fmu} failed at t = {t_fail:.6g} s ({exc.call} returned "
+                      f"{exc.status}): {msg}", t_fail, exc.fmu, variable_in(msg),
+                      CosimResult(structured(rows, cols)))
 
 
 def column_names() -> list[str]:

@@ -341,12 +341,12 @@ def _difference(cm: dict | None) -> tuple[str, str]:
     return f"{tq:.2%}", ", ".join(f"{j} {cm['tracking_error_diff'][j]:.1e}" for j in JOINTS)
 
 
-def _duty_row(name: str, c: dict) -> list[str]:
+def _duty_row(name: str, c: dict, plant: bool) -> list[str]:
     eb = c["energy_balance"]
     ebs = (f"{eb['max_abs_residual_J']:.2g} J ({eb['max_abs_residual_rel']:.1e} of "
            "max abs(Delta E))" if eb and "max_abs_residual_J" in eb else "-")
     return [name, f"{c['duration_s']:.3f} s", ebs, *_difference(c["cosim_vs_monolithic"]),
-            *_difference(c.get("cosim_vs_plant"))]
+            *(_difference(c.get("cosim_vs_plant")) if plant else ())]
 
 
 _PLANT_TEXT = (
@@ -375,9 +375,11 @@ def _duty_cycles(summary: StudySummary) -> Section:
                   "energy, exact quadrature), the quantity the dynamics figures plot."),
         *([paragraph(_PLANT_TEXT)] if plant else []),
         table(["case", "duration", "energy balance residual",
-               "co-sim vs monolithic: torque RMS diff / peak", "tracking error diff",
-               "co-sim vs around the plant: torque RMS diff / peak", "tracking error diff"],
-              [_duty_row(name, c) for name, c in summary["cases"].items()]),
+               "co-sim vs monolithic: torque RMS diff / peak",
+               "tracking error diff vs monolithic",
+               *(("co-sim vs around the plant: torque RMS diff / peak",
+                  "tracking error diff vs plant") if plant else ())],
+              [_duty_row(name, c, plant) for name, c in summary["cases"].items()]),
         *(_case(name, summary["cases"][name], figs.files())
           for name, figs in summary.figures.cases.items())])
 

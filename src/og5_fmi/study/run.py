@@ -16,6 +16,7 @@ monolithic reference (in a worker process) measures the co-simulation's error.
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import replace
@@ -28,7 +29,8 @@ from og5_fmi.analysis.energy import energy_series
 from og5_fmi.analysis.kinematics import joint_motion
 from og5_fmi.analysis.rapid import RapidMove
 from og5_fmi.analysis.trajectory import Trajectory
-from og5_fmi.cosim import ClosedLoop, CosimError, FmuOptions, run_loop
+from og5_fmi.codegen.compile import host_compiler
+from og5_fmi.cosim import ClosedLoop, CosimError, CosimResult, FmuOptions, run_loop
 from og5_fmi.model.names import JOINTS
 from og5_fmi.processes import terminate_pool, worker_init
 from og5_fmi.sizing import THERMAL, AxisSizing, DutyCycle, SizingMargins, load_mechanics
@@ -94,9 +96,7 @@ def _run_case(prep: Prepared, name: str, bar: Progress) -> CaseResult:
     f_tool = prep.f_tool.get(name, (0.0, 0.0, 0.0))
     loop = loop_spec(prep, prep.motors, name)
     r = run_loop(loop, "fmu", fmu=FmuOptions(prep.fmu))
-    # around the plant on the batch engine where it can (its C equals the Og5Plant FMU's
-    # run to ~1e-13, tests/test_plant_coupling.py, at a tenth of the time)
-    plant = run_loop(replace(loop, coupling="plant"), "auto") if prep.config.plant else None
+    plant = _plant_run(loop) if prep.config.plant else None
     bar.done(f"{name}: co-simulation")
     s = tr.sample(n=REPORT_SAMPLES)
     joints = joint_motion(s, prep.machine.geometry)
@@ -110,6 +110,17 @@ def _run_case(prep: Prepared, name: str, bar: Progress) -> CaseResult:
     bar.done(f"{name}: kinematics and dynamics")
     return CaseResult(tr, r, joints, dyn, eb, energy_series=es, plant=plant,
                       plant_error=None if plant is None else compare_runs(r, plant))
+
+
+def _plant_run(loop: ClosedLoop) -> CosimResult | None:
+    """The loop around the plant, on the batch engine where it can (its C equals the
+    Og5Plant FMU's run to ~1e-13, tests/test_plant_coupling.py, at a tenth of the time);
+    None, saying so on stderr, without a C compiler to build either."""
+    if host_compiler() is None:
+        print("og5: no C compiler: the study skips the closed loop around Og5Plant "
+              "([study] plant)", file=sys.stderr)
+        return None
+    return run_loop(replace(loop, coupling="plant"), "auto")
 
 
 def _configured_drives(prep: Prepared, elec_in: ElectricalInputs, margins: SizingMargins

@@ -132,8 +132,7 @@ def connect(address: str, security=None, timeout: float | None = None):
     SweepError
         ``address`` is not a scheduler address.
     ClusterError
-        No connection, or no worker joined within ``timeout`` (exit status 2): the message
-        says why (timeout, TLS, refused, no workers).
+        No connection (exit status 2): the message says why (timeout, TLS, refused).
     """
     from distributed import Client
 
@@ -143,14 +142,6 @@ def connect(address: str, security=None, timeout: float | None = None):
         client = Client(address, security=security, timeout=timeout)
     except Exception as exc:  # OSError, TimeoutError, ValueError, TypeError, SSL errors
         raise ClusterError(_why_not_connected(address, exc, timeout), exit_status=2) from None
-    try:  # a scheduler without workers would take the chunks and never run them
-        client.wait_for_workers(1, timeout=timeout)
-    except Exception:  # TimeoutError (distributed's or asyncio's), a connection lost
-        with contextlib.suppress(Exception):
-            client.close(timeout=5)
-        raise ClusterError(f"the Dask scheduler {address} has no workers: none joined within "
-                           f"{timeout:g} s (--connect-timeout); start one with `dask worker "
-                           f"{address}`", exit_status=2) from None
     return client
 
 
@@ -183,19 +174,35 @@ def _next(done: Iterator):
                            f"({_text(exc)})") from None
 
 
+def _wait_for_a_worker(client, timeout: float) -> None:
+    """Wait up to ``timeout`` [s] for the cluster's first worker: a scheduler without one
+    would hold the chunks for ever."""
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:  # (asyncio's is one since Python 3.11)
+        address = getattr(client.scheduler, "address", "")
+        raise ClusterError(f"the Dask scheduler {address} has no workers: none joined within "
+                           f"{timeout:g} s (--connect-timeout); start one with `dask worker "
+                           f"{address}`", exit_status=2) from None
+
+
 def run_chunks(client, cfg_json: str, chunks: Sequence[list[int]], take: Callable,
-               task: Callable) -> None:
+               task: Callable, worker_timeout: float | None = None) -> None:
     """Submit ``task(cfg_json, chunk)`` for every chunk on ``client`` and ``take`` each
     result as it arrives; a chunk that fails is left out while the others are gathered,
     then :class:`ClusterError` (exit status 1) names the first failure and the number of
     chunks that failed. An exception from ``take``, an :class:`Og5Error` of a task or an
-    interrupt cancels the remaining chunks and is passed on."""
+    interrupt cancels the remaining chunks and is passed on. With ``worker_timeout`` [s], a
+    cluster that has no worker that long after the chunks were submitted (an adaptive one
+    may start them for the pending chunks) is a :class:`ClusterError` (exit status 2)."""
     from distributed import as_completed
 
     futs = [client.submit(task, cfg_json, ch, pure=False) for ch in chunks]
     chunk_of = {f.key: ch for f, ch in zip(futs, chunks, strict=True)}
     failed: list[tuple[list[int], str]] = []
     try:
+        if worker_timeout is not None:
+            _wait_for_a_worker(client, worker_timeout)
         done = iter(as_completed(futs))
         while (f := _next(done)) is not None:
             try:

@@ -180,7 +180,8 @@ def _run_dask(cfg_json: str, chunks, take, client, scheduler, security=None,
     with quiet_logs():
         own = connect(scheduler, security, timeout)
         try:
-            run_chunks(own, cfg_json, chunks, take, evaluate_chunk)
+            run_chunks(own, cfg_json, chunks, take, evaluate_chunk,
+                       worker_timeout=check_timeout(timeout))
         finally:
             with contextlib.suppress(Exception):  # the scheduler may be gone
                 own.close(timeout=5)

@@ -173,17 +173,17 @@ static double og5_now(void)
  * N^2 b/kappa; at rest from og5_fmi.cosim.plant_loop.plant_start). The tool force of a
  * step's row evaluation is that of the step just taken (as the plant FMU's outputs are). */
 
-/* Step 1 and the row k: the accelerations under the held drive terms, the mechanism's
- * efforts F = M ddq + h; 0, or 1 (diverged, or the plant refused the state). */
-static int og5_plant_row(og5_batch_run *r, og5_plant_in *in, long long k, const double *refs,
-                         double *F, double *ddq, double *row)
+/* Step 1 and the row k: the accelerations under the held drive terms (into Q, dQ: the
+ * arrays in->Q, in->dQ point to), the mechanism's efforts F = M ddq + h; 0, or 1 (diverged,
+ * or the plant refused the state). */
+static int og5_plant_row(og5_batch_run *r, og5_plant_in *in, double *Q, double *dQ,
+                         long long k, const double *refs, double *F, double *ddq, double *row)
 {
-    double y[OG5_JOINT_NOUTPUT], Q[5];
-    const double zero[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    double y[OG5_JOINT_NOUTPUT];
     const double t = (double)k * r->dt;
     for (int i = 0; i < 5; ++i)
-        Q[i] = r->pterm[i] * r->drive[i].tq;
-    in->Q = Q, in->dQ = zero, in->J = r->pterm + 5, in->B = r->pterm + 10;
+        Q[i] = r->pterm[i] * r->drive[i].tq, dQ[i] = 0.0;
+    in->J = r->pterm + 5, in->B = r->pterm + 10;
     if (og5_plant_accelerations(in, r->x, 0.0, t, ddq, y, (char *)r->msg, OG5_MESSAGE_SIZE)) {
         r->status = OG5_PLANT;
         return 1;
@@ -207,13 +207,14 @@ static int og5_plant_row(og5_batch_run *r, og5_plant_in *in, long long k, const 
     return 0;
 }
 
-/* Steps 2 and 3 of row k: the drives' torque-mode steps, the plant's step over dt, the
- * voltages of the row; 0, or 1 when the plant refused a stage. */
-static int og5_plant_advance(og5_batch_run *r, og5_plant_in *in, long long k,
-                             const double *refs, const double *F, const double *ddq,
-                             double *row)
+/* Steps 2 and 3 of row k: the drives' torque-mode steps (their ramps into Q, dQ, which
+ * in->Q, in->dQ point to), the plant's step over dt, the voltages of the row; 0, or 1 when
+ * the plant refused a stage. */
+static int og5_plant_advance(og5_batch_run *r, og5_plant_in *in, double *Q, double *dQ,
+                             long long k, const double *refs, const double *F,
+                             const double *ddq, double *row)
 {
-    double Q[5], dQ[5], out[OG5_NTORQUE];
+    double out[OG5_NTORQUE];
     for (int i = 0; i < 5; ++i) {
         og5_drive *d = r->drive + i;
         d->th = d->n * r->x[i], d->w = d->n * r->x[5 + i];
@@ -223,7 +224,6 @@ static int og5_plant_advance(og5_batch_run *r, og5_plant_in *in, long long k,
         r->pterm[i] = d->n / out[OG5_TORQUE_kappa];
         r->pterm[5 + i] = out[OG5_TORQUE_inertia], r->pterm[10 + i] = out[OG5_TORQUE_damping];
     }
-    in->Q = Q, in->dQ = dQ;
     in->ft = r->tools ? r->tools + 3 * k : r->tool;
     if (og5_plant_rk4(in, (double)k * r->dt, r->dt, 1, r->x, (char *)r->msg,
                       OG5_MESSAGE_SIZE)) {
@@ -238,14 +238,19 @@ static int og5_plant_advance(og5_batch_run *r, og5_plant_in *in, long long k,
 
 static void og5_plant_one(og5_batch_run *r)
 {
-    double F[5], ddq[5];
-    og5_plant_in in = {r->geo, r->prm, r->tools ? r->tools : r->tool, NULL, NULL, NULL, NULL};
+    double F[5], ddq[5], Q[5], dQ[5];
+    og5_plant_in in = {r->geo, r->prm, r->tools ? r->tools : r->tool, Q, dQ, NULL, NULL};
     r->status = OG5_DONE, r->k_done = 0;
     for (long long k = 0; k < r->n; ++k) {
         const double *refs = r->refs + 15 * k;
         double *row = r->out + OG5_NCOL * k;
-        if (og5_plant_row(r, &in, k, refs, F, ddq, row) ||
-            og5_plant_advance(r, &in, k, refs, F, ddq, row))
+        if (og5_plant_row(r, &in, Q, dQ, k, refs, F, ddq, row)) {
+            /* the state step k - 1 reached is refused: the plant FMU refuses that step */
+            if (r->status == OG5_PLANT && k > 0)
+                r->k_done = k - 1;
+            return;
+        }
+        if (og5_plant_advance(r, &in, Q, dQ, k, refs, F, ddq, row))
             return;
         r->k_done = k + 1;
     }
