@@ -71,6 +71,7 @@ from og5_fmi.model.ops import NUMPY
 
 __all__ = ["SHAKING_NAMES", "DynamicsResult", "EnergyBalance", "bias_efforts",
            "check_task_samples", "energy_balance", "flat_params", "forward_dynamics",
+           "full_mass_matrix",
            "inverse_dynamics", "inverse_dynamics_joint", "mass_matrix", "param_vector",
            "task_from_joints"]
 
@@ -262,9 +263,7 @@ def _result(t, col: Mapping[str, np.ndarray], with_mass: bool) -> DynamicsResult
     diag = M = h = None
     if with_mass:
         diag = np.stack([col[n] for n in MASS_DIAGONAL], axis=1)
-        M = np.empty((len(Q), 5, 5))
-        for name, (i, j) in zip(MASS_MATRIX, MASS_INDEX, strict=True):
-            M[:, i, j] = M[:, j, i] = col[name]
+        M = full_mass_matrix(np.stack([col[n] for n in MASS_MATRIX], axis=-1))
         h = np.stack([col[n] for n in BIAS_EFFORTS], axis=1)
     return DynamicsResult(t, JointSamples(t, q, dq, ddq), Q, col["E_kin"], col["E_pot"],
                           col["P_mech"], diag, f_sh, M, h)
@@ -325,6 +324,17 @@ def _mass_and_bias(q, dq, machine: Machine, f_tool=None) -> tuple[np.ndarray, np
     res = inverse_dynamics(samples, machine, f_tool, check=False)
     assert res.M is not None and res.h is not None  # with_mass (the default)
     return res.M, res.h
+
+
+def full_mass_matrix(entries) -> np.ndarray:
+    """The symmetric mass matrices, shape (..., 5, 5), of their 15 unique entries ``M_ij``,
+    i <= j (shape (..., 15), :data:`~og5_fmi.model.names.MASS_MATRIX` order: the FMUs'
+    outputs)."""
+    entries = np.asarray(entries, dtype=float)
+    M = np.empty(entries.shape[:-1] + (5, 5))
+    for k, (i, j) in enumerate(MASS_INDEX):
+        M[..., i, j] = M[..., j, i] = entries[..., k]
+    return M
 
 
 def mass_matrix(q, machine: Machine) -> np.ndarray:

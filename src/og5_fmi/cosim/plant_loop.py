@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from og5_fmi.analysis.catalog import load_catalog
+from og5_fmi.analysis.dynamics import full_mass_matrix
 from og5_fmi.codegen.drive import torque_step_function
 from og5_fmi.cosim.result import (
     CHANNELS,
@@ -67,17 +68,17 @@ from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
 from og5_fmi.fmus.build import default_fmu
-from og5_fmi.model.drive import TORQUE_OUTPUTS, efficiency_factor, effort_sign, winding_voltage
-from og5_fmi.model.names import BIAS_EFFORTS, EFFORTS, JOINTS, MASS_INDEX, MASS_MATRIX, TOOL_FORCE
+from og5_fmi.fmus.plant.native import DRIVE_INPUTS, EFFORT_RATES
+from og5_fmi.model.drive import TORQUE_OUTPUTS, rest_kappa, winding_voltage
+from og5_fmi.model.names import BIAS_EFFORTS, EFFORTS, JOINTS, MASS_MATRIX, TOOL_FORCE
 from og5_fmi.model.ops import MATH
 
 __all__ = ["PLANT_DRIVE_INPUTS", "DriveTerms", "plant_row", "plant_start", "run_plant_loop"]
 
 #: The plant's inputs the drives set each step: the efforts and their rates, the drive
 #: train's inertia and damping reflected to each joint (``Og5Plant``'s names).
-PLANT_DRIVE_INPUTS: tuple[str, ...] = (
-    EFFORTS + tuple(f"d{n}" for n in EFFORTS) + tuple(f"drive_inertia_{j}" for j in JOINTS)
-    + tuple(f"drive_damping_{j}" for j in JOINTS))
+PLANT_DRIVE_INPUTS: tuple[str, ...] = EFFORTS + tuple(
+    n for n, _, _ in EFFORT_RATES + DRIVE_INPUTS)
 
 _DQ = tuple(f"d{j}" for j in JOINTS)
 _I = {n: TORQUE_OUTPUTS.index(n) for n in TORQUE_OUTPUTS}
@@ -103,8 +104,7 @@ def plant_start(drives: Sequence[AxisDrive]) -> DriveTerms:
     gain, inertia, damping = [], [], []
     for d in drives:
         c = d.model.constants
-        f = d.state[2] * c.n  # kappa f / N = T with kappa > 0: sign(f) = sign(T)
-        kappa = efficiency_factor(0.0, effort_sign(c, 0.0, 0.0, f), c.eta, c.w_t, MATH)
+        kappa = rest_kappa(c, d.state[2] * c.n, MATH)  # sign(kappa f / N = T) = sign(f)
         gain.append(c.n / kappa)
         inertia.append(c.n * c.n * c.j_mt / kappa)
         damping.append(c.n * c.n * c.b / kappa)
@@ -124,14 +124,6 @@ def plant_row(M: np.ndarray, h: Sequence[float], dq: Sequence[float],
            - np.multiply(terms.damping, dq))
     ddq = np.linalg.solve(A, rhs)
     return ddq, M @ ddq + np.asarray(h)
-
-
-def _full(values: Sequence[float]) -> np.ndarray:
-    """The symmetric (5, 5) mass matrix of its 15 unique entries (MASS_MATRIX order)."""
-    M = np.empty((5, 5))
-    for v, (i, j) in zip(values, MASS_INDEX, strict=True):
-        M[i, j] = M[j, i] = v
-    return M
 
 
 def _check(options: FmuOptions) -> None:
@@ -187,13 +179,14 @@ def run_plant_loop(loop: ClosedLoop, options: FmuOptions | None = None,
                  | dict(zip(TOOL_FORCE, tool0, strict=True))
                  | {f"{j}_start": q for j, q in zip(JOINTS, q0, strict=True)})
         plant = FmuInstance(path, "plant", start_values=start)
-        _, M0, h0 = _read(plant)
+        io = _PlantIO(plant)
+        _, M0, h0 = io.state()
         lumped = tuple(float(M0[i, i]) for i in range(5))
         axes = make_drives(motors, lumped, dt, cat, loop.tunings, loop.screw)
         for i, d in enumerate(axes):
             d.reset(q0[i], h0[i])
         t0 = _time.perf_counter()
-        _loop(plant, src, axes, loop, tools, buf, progress)
+        _loop(io, src, axes, loop, tools, buf, progress)
         wall = _time.perf_counter() - t0
     except FmuCallError as exc:
         k_done = int(getattr(exc, "k_done", 0))
@@ -230,7 +223,7 @@ class _PlantIO:
         """(x = (q, dq) (10), M (5, 5), h (5)) of the plant's current state."""
         self.plant.get_buffer(self.vr_out, self.y)
         v = self.y[:]
-        return v[0:10], _full(v[10:25]), v[25:30]
+        return v[0:10], full_mass_matrix(v[10:25]), v[25:30]
 
     def step(self, dt: float, tool) -> None:
         """Set the drive inputs (``self.u``) and the tool force row (None: unchanged), step."""
@@ -241,12 +234,7 @@ class _PlantIO:
         self.plant.do_step(dt)
 
 
-def _read(plant: FmuInstance):
-    """(q, dq), M, h of the plant at the start."""
-    return _PlantIO(plant).state()
-
-
-def _loop(plant: FmuInstance, src, axes: Sequence[AxisDrive], loop: ClosedLoop, tools,
+def _loop(io: _PlantIO, src, axes: Sequence[AxisDrive], loop: ClosedLoop, tools,
           buf: np.ndarray, progress) -> int:
     """Steps 1-3 of the module docstring for every communication point; the rows done."""
     n, dt = buf.shape[0], loop.dt
@@ -254,7 +242,6 @@ def _loop(plant: FmuInstance, src, axes: Sequence[AxisDrive], loop: ClosedLoop, 
     consts = [d.model.constants for d in axes]
     state = [list(d.state) for d in axes]
     terms = plant_start(axes)
-    io = _PlantIO(plant)
     x, M, h = io.state()
     k = 0
     try:

@@ -30,8 +30,8 @@ __all__ = [
     "STEP_CONSTANTS", "STEP_INPUTS", "STEP_OUTPUTS", "STEP_RESULTS", "STEP_STATE", "ControlLaw",
     "TORQUE_OUTPUTS", "DriveSample", "StepConstants", "StepOutput", "TorqueStep", "control_law",
     "current_lag", "discrete_plant", "drive_sample", "drive_step", "efficiency_factor",
-    "effort_sign", "lag_ramp", "rest_state", "signals", "torque_step", "total_inertia",
-    "winding_voltage",
+    "effort_sign", "lag_ramp", "rest_kappa", "rest_state", "signals", "torque_step",
+    "total_inertia", "winding_voltage",
 ]
 
 #: Constants of one drive's step, in this order everywhere (the fields of
@@ -312,11 +312,17 @@ def signals(c: Any, theta: Any, omega: Any, torque: Any, u: Any,
     return theta / c.n, omega / c.n, torque / c.kt, winding_voltage(c, omega, torque, u, ops)
 
 
+def rest_kappa(c: Any, f: Any, ops: SimpleNamespace) -> Any:
+    """The efficiency factor of a drive at rest holding the constant remainder ``f``
+    [N | N.m] (kappa at zero speed, :func:`efficiency_factor`)."""
+    return efficiency_factor(0.0, effort_sign(c, 0.0, 0.0, f), c.eta, c.w_t, ops)
+
+
 def rest_state(c: Any, q0: Any, f: Any, ops: SimpleNamespace) -> tuple:
     """The state of a drive at rest at joint position ``q0`` [m | rad] in equilibrium with
     the constant remainder ``f`` [N | N.m]: ``(N q0, 0, hold, hold, hold)`` with the torque,
-    integrator and delayed command ``hold = kappa f / N`` (kappa at zero speed)."""
-    kappa = efficiency_factor(0.0, effort_sign(c, 0.0, 0.0, f), c.eta, c.w_t, ops)
+    integrator and delayed command ``hold = kappa f / N`` (:func:`rest_kappa`)."""
+    kappa = rest_kappa(c, f, ops)
     hold = kappa * f / c.n
     return (c.n * q0, 0.0, hold, hold, hold)
 
