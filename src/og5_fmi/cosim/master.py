@@ -74,11 +74,10 @@ from og5_fmi.cosim.result import (
 )
 from og5_fmi.cosim.sources import (
     ArraySource,
-    FmuSource,
     joint_reference,
+    reference_source,
     task_row,
     tool_rows,
-    trajectory_fmu_parameters,
 )
 from og5_fmi.cosim.spec import ClosedLoop, FmuOptions
 from og5_fmi.cosim.steppers import FmuStepper, Stepper, make_stepper
@@ -86,7 +85,7 @@ from og5_fmi.drive.axis import default_motors, make_drives
 from og5_fmi.errors import Og5Error
 from og5_fmi.fmi import contract
 from og5_fmi.fmi.instance import FmuCallError, FmuInstance
-from og5_fmi.fmus.build import default_fmu, default_mechanism_fmu
+from og5_fmi.fmus.build import default_mechanism_fmu
 
 __all__ = ["Coupling", "master_loop", "run_cosim", "run_fmu_loop"]
 
@@ -234,12 +233,8 @@ def run_fmu_loop(loop: ClosedLoop, options: FmuOptions | None = None,
     L = machine.geometry.L
     times = trajectory.times(dt=dt)  # the grid study.prepare checks
     n = times.shape[0]
-    if options.source == "fmu":
-        traj_fmu = (Path(options.trajectory_fmu) if options.trajectory_fmu
-                    else default_fmu("Og5Trajectory"))
-        src = FmuSource(traj_fmu, trajectory_fmu_parameters(trajectory), L)
-    else:
-        src = ArraySource(trajectory, times, machine.geometry)
+    src = reference_source(trajectory, times, machine.geometry, options.source,
+                           options.trajectory_fmu)
     mech = FmuInstance(fmu_path, "mechanism", start_values=contract.default_parameters(machine))
     cols = column_names()
     buf = np.zeros((n, len(cols)))

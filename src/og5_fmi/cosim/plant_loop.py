@@ -56,11 +56,9 @@ from og5_fmi.cosim.result import (
     structured,
 )
 from og5_fmi.cosim.sources import (
-    ArraySource,
-    FmuSource,
     joint_reference,
+    reference_source,
     tool_rows,
-    trajectory_fmu_parameters,
 )
 from og5_fmi.cosim.spec import ClosedLoop, FmuOptions
 from og5_fmi.drive.axis import AxisDrive, default_motors, make_drives
@@ -163,12 +161,8 @@ def run_plant_loop(loop: ClosedLoop, options: FmuOptions | None = None,
     path = Path(options.fmu_path) if options.fmu_path else default_fmu("Og5Plant")
     times = loop.trajectory.times(dt=dt)
     n = times.shape[0]
-    if options.source == "fmu":
-        traj_fmu = (Path(options.trajectory_fmu) if options.trajectory_fmu
-                    else default_fmu("Og5Trajectory"))
-        src = FmuSource(traj_fmu, trajectory_fmu_parameters(loop.trajectory), L)
-    else:
-        src = ArraySource(loop.trajectory, times, machine.geometry)
+    src = reference_source(loop.trajectory, times, machine.geometry, options.source,
+                           options.trajectory_fmu)
     cols = column_names()
     buf = np.zeros((n, len(cols)))
     plant = None

@@ -19,8 +19,8 @@ from og5_fmi.fmi.instance import FmuInstance
 from og5_fmi.model.kinematics import three_axis_fk_c, three_axis_ik_c, wrist_fk_c, wrist_ik_c
 from og5_fmi.model.ops import MATH
 
-__all__ = ["ArraySource", "FmuSource", "joint_reference", "reference_arrays", "task_row",
-           "tool_rows", "trajectory_fmu_parameters"]
+__all__ = ["ArraySource", "FmuSource", "joint_reference", "reference_arrays",
+           "reference_source", "task_row", "tool_rows", "trajectory_fmu_parameters"]
 
 
 def reference_arrays(trajectory, times: np.ndarray, geometry) -> tuple[np.ndarray, ...]:
@@ -98,6 +98,19 @@ def trajectory_fmu_parameters(trajectory) -> dict:
             "dr_z": trajectory.centre[2], "law": 1 if law.kind == "smooth" else 0,
             "accel": law.accel, "jerk": law.jerk, "dwell_start": law.dwell_start,
             "dwell_end": law.dwell_end}
+
+
+def reference_source(trajectory, times: np.ndarray, geometry, source: str = "python",
+                     trajectory_fmu: str | Path | None = None) -> ArraySource | FmuSource:
+    """The master's reference: ``source="python"`` the trajectory object sampled at ``times``
+    (:class:`ArraySource`), ``"fmu"`` the ``Og5Trajectory`` FMU (``trajectory_fmu``, default
+    built on first use) with the trajectory's parameters (:class:`FmuSource`)."""
+    if source != "fmu":
+        return ArraySource(trajectory, times, geometry)
+    from og5_fmi.fmus.build import default_fmu
+
+    path = Path(trajectory_fmu) if trajectory_fmu else default_fmu("Og5Trajectory")
+    return FmuSource(path, trajectory_fmu_parameters(trajectory), geometry.L)
 
 
 def joint_reference(row: Sequence[float], L: float):
