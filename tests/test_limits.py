@@ -171,6 +171,7 @@ def test_cosimulation_and_monolithic_step_on_the_checked_grid(machine, monkeypat
     :func:`check_trajectory` checks (so the check is at the run's resolution)."""
     import og5_fmi.cosim.master as master
     import og5_fmi.cosim.monolithic as mono
+    import og5_fmi.cosim.sources as sources
 
     class Seen(Exception):
         pass
@@ -192,7 +193,7 @@ def test_cosimulation_and_monolithic_step_on_the_checked_grid(machine, monkeypat
             seen["mono"] = np.asarray(t)
             raise Seen
 
-    monkeypatch.setattr(master, "ArraySource", spy_source)
+    monkeypatch.setattr(sources, "ArraySource", spy_source)  # what reference_source builds
     with pytest.raises(Seen):
         master.run_cosim(Spy(), machine, dt=2e-3, fmu_path="unused.fmu")
     assert seen["asked"] == 2e-3
